@@ -20,6 +20,12 @@ the Cholesky factor of ``B``), inflated by ``SAFETY * n``. The worst case of tho
 interval for the ratio; a verdict is ``certified`` only when the whole interval, widened by the
 relative band ``rtol``, lies below 1. A ratio whose interval touches 1 is ``inconclusive``, never
 ``certified``.
+
+Sparse systems (``solver="sparse"``, chosen automatically for large sparse inputs) never
+densify: Lanczos estimates choose levels that are then *proved* by sparse ``LDL^T``
+factorizations with a rigorous rounding bound (:mod:`asymdesign.sparse`); the reported errors
+are the distances to the proved levels, so a level that cannot be proved makes the verdict
+inconclusive.
 """
 
 from __future__ import annotations
@@ -30,6 +36,7 @@ from typing import Any
 
 import numpy as np
 import scipy.linalg as la
+import scipy.sparse as sp
 from scipy.linalg import lapack
 
 from .errors import ModelError
@@ -38,6 +45,7 @@ from .system import System, congruence_solve
 __all__ = [
     "DEFAULT_RTOL",
     "METHODS",
+    "SOLVERS",
     "Certificate",
     "DecayRate",
     "InputError",
@@ -52,6 +60,12 @@ __all__ = [
 METHODS: tuple[str, ...] = ("shapiro", "damping_weighted")
 #: Default relative half-width of the inconclusive band around ratio = 1.
 DEFAULT_RTOL = 1e-9
+#: Linear-algebra paths of the certificate figures.
+SOLVERS: tuple[str, ...] = ("auto", "dense", "sparse")
+#: ``solver="auto"`` takes the sparse path for sparse systems at least this large ...
+SPARSE_AUTO_MIN_N = 500
+#: ... whose matrices are at most this dense (stored entries / n^2).
+SPARSE_AUTO_MAX_DENSITY = 0.05
 #: Safety factor on the LAPACK-style error estimates.
 SAFETY = 8.0
 _EPS = float(np.finfo(np.float64).eps)
@@ -157,15 +171,33 @@ class InputError:
         return asdict(self)
 
 
-def invariants(system: System, input_error: InputError | None = None) -> Invariants:
+def use_sparse_path(system: System, solver: str = "auto") -> bool:
+    """Whether the figures of ``system`` are computed on the sparse path.
+
+    ``"auto"``: sparse systems with ``n >= SPARSE_AUTO_MIN_N`` and every matrix at most
+    ``SPARSE_AUTO_MAX_DENSITY`` dense; dense inputs always keep the dense path.
+    """
+    if solver not in SOLVERS:
+        raise ValueError(f"unknown solver {solver!r}; choose one of {', '.join(SOLVERS)}")
+    if solver != "auto":
+        return solver == "sparse"
+    if not system.is_sparse or system.n < SPARSE_AUTO_MIN_N:
+        return False
+    nnz = max(X.nnz for X in (system.M, system.Kd, system.Kp))
+    return nnz <= SPARSE_AUTO_MAX_DENSITY * system.n * system.n
+
+
+def invariants(system: System, input_error: InputError | None = None, *,
+               solver: str = "auto") -> Invariants:
     """Compute ``alpha, beta, gamma, gamma_d`` and their rounding-error estimates.
 
     Parameters
     ----------
     system : System
-        The system; sparse systems are densified here (the sparse path is separate work).
     input_error : InputError, optional
         Known errors of the input matrices, added to the estimates.
+    solver : {"auto", "dense", "sparse"}
+        Linear-algebra path (:func:`use_sparse_path`); the sparse path never densifies.
 
     Returns
     -------
@@ -177,7 +209,14 @@ def invariants(system: System, input_error: InputError | None = None) -> Invaria
     gives exactly ``gamma = 0``). ``alpha = lambda_min(Ks~)``,
     ``beta = lambda_min(L^{-1} Kd L^{-T})``, ``gamma = ||Ka~||_2`` and
     ``gamma_d = ||R^{-1} Ka R^{-T}||_2`` with ``Kd = R R^T`` (DESIGN.md 2.1, 2.2).
+
+    On the sparse path the figures are Lanczos estimates and each error is the distance to a
+    level proved by a sparse factorization (:func:`asymdesign.sparse.sparse_figures`), so
+    ``alpha - err_alpha``, ``beta - err_beta`` are proven lower and ``gamma + err_gamma``,
+    ``gamma_d + err_gamma_d`` proven upper bounds; unproved levels give infinite errors.
     """
+    if use_sparse_path(system, solver):
+        return _sparse_invariants(system, input_error)
     system = system.dense()
     n = system.n
     L, R = system.chol_M, system.chol_Kd
@@ -224,6 +263,41 @@ def _invariants(system: System, n: int, L: np.ndarray, R: np.ndarray, cond_L: fl
         err_gamma_d=_err(n, cond_R, _one_norm(Ka), d_norm, gamma_d, fro(Ka_r))
         + in_d * (e.Ka + gamma_d * e.Kd),
     )
+
+
+def _sparse_invariants(system: System, input_error: InputError | None) -> Invariants:
+    """Invariants from :func:`asymdesign.sparse.sparse_figures` (proved levels as errors)."""
+    from .sparse import sparse_figures
+
+    def csr(X):
+        return sp.csr_matrix(X) if sp.issparse(X) else sp.csr_matrix(np.asarray(X))
+
+    try:
+        f = sparse_figures(csr(system.M), csr(system.Kd), csr(system.Ks), csr(system.Ka),
+                           input_error=input_error)
+    except (RuntimeError, ArithmeticError) as exc:
+        raise ModelError(f"sparse certificate figures failed ({exc})") from None
+
+    def interval(value: float, lo: float, hi: float) -> tuple[float, float]:
+        """Midpoint and half-width of ``[lo, hi]`` (``value`` +- inf when ``lo``/``hi`` is nan),
+        widened by rounding so that ``mid - err <= lo`` and ``mid + err >= hi``."""
+        if not (math.isfinite(lo) and math.isfinite(hi)):
+            return value, math.inf
+        lo, hi = min(lo, hi), max(lo, hi)
+        mid = 0.5 * (lo + hi)
+        return mid, 0.5 * (hi - lo) + 4.0 * _EPS * max(abs(lo), abs(hi))
+
+    if f.alpha <= 0.0:  # not applicable: an estimate of a non-positive figure
+        alpha, err_alpha = f.alpha, 1e-6 * abs(f.alpha)
+    else:
+        alpha, err_alpha = interval(f.alpha, f.alpha_level, f.alpha_upper)
+    beta, err_beta = interval(f.beta, f.beta_level, f.beta_upper)
+    gamma, err_gamma = ((0.0, 0.0) if f.gamma == 0.0
+                        else interval(f.gamma, f.gamma_lower, f.gamma_level))
+    gamma_d, err_gamma_d = ((0.0, 0.0) if f.gamma_d == 0.0
+                            else interval(f.gamma_d, f.gamma_d_lower, f.gamma_d_level))
+    return Invariants(alpha=alpha, beta=beta, gamma=gamma, gamma_d=gamma_d, err_alpha=err_alpha,
+                      err_beta=err_beta, err_gamma=err_gamma, err_gamma_d=err_gamma_d)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -366,9 +440,10 @@ def _check_method(method: str, allow_best: bool = True) -> None:
 
 
 def certificates(system: System, *, rtol: float = DEFAULT_RTOL,
-                 input_error: InputError | None = None) -> dict[str, Certificate]:
+                 input_error: InputError | None = None,
+                 solver: str = "auto") -> dict[str, Certificate]:
     """Every sound certificate of ``system``, keyed by method (invariants computed once)."""
-    inv = invariants(system, input_error)
+    inv = invariants(system, input_error, solver=solver)
     return {m: _certificate(inv, m, rtol) for m in METHODS}
 
 
@@ -378,7 +453,7 @@ def best_of(certs: dict[str, Certificate]) -> Certificate:
 
 
 def certify(system: System, method: str = "best", *, rtol: float = DEFAULT_RTOL,
-            input_error: InputError | None = None) -> Certificate:
+            input_error: InputError | None = None, solver: str = "auto") -> Certificate:
     """Certify asymptotic stability of ``M p'' + Kd p' + Kp p = 0`` by a sufficient criterion.
 
     Parameters
@@ -393,6 +468,10 @@ def certify(system: System, method: str = "best", *, rtol: float = DEFAULT_RTOL,
     input_error : InputError, optional
         Known absolute errors of the input matrices (e.g. computed from other data), added to
         the rounding estimates.
+    solver : {"auto", "dense", "sparse"}
+        ``"dense"``: LAPACK on dense matrices; ``"sparse"``: Lanczos estimates and levels proved
+        by sparse factorizations, never densifying (:mod:`asymdesign.sparse`); ``"auto"``:
+        sparse for large sparse systems (:func:`use_sparse_path`).
 
     Returns
     -------
@@ -403,8 +482,8 @@ def certify(system: System, method: str = "best", *, rtol: float = DEFAULT_RTOL,
     if rtol < 0 or not math.isfinite(rtol):
         raise ValueError(f"rtol must be a finite non-negative number (got {rtol})")
     if method == "best":
-        return best_of(certificates(system, rtol=rtol, input_error=input_error))
-    return _certificate(invariants(system, input_error), method, rtol)
+        return best_of(certificates(system, rtol=rtol, input_error=input_error, solver=solver))
+    return _certificate(invariants(system, input_error, solver=solver), method, rtol)
 
 
 def min_damping_scale(system: System, method: str = "damping_weighted",

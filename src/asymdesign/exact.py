@@ -23,6 +23,8 @@ import scipy.linalg as la
 from scipy.optimize import brentq
 
 from .criteria import DEFAULT_RTOL, METHODS, Certificate, best_of, certificates, certify
+from .sparse import SparseSpectrumEstimate
+from .sparse import rightmost_eigenvalues as _sparse_rightmost
 from .system import System, as_dense, congruence_solve
 
 __all__ = [
@@ -35,6 +37,7 @@ __all__ = [
     "eigenvalues",
     "is_stable",
     "lyapunov_check",
+    "rightmost_eigenvalues",
     "spectral_abscissa",
     "stability_boundary",
 ]
@@ -94,6 +97,19 @@ def eigenvalues(system: System, method: str = "pencil") -> np.ndarray:
 def spectral_abscissa(system: System, method: str = "pencil") -> float:
     """Largest real part of the eigenvalues; the system is asymptotically stable iff it is < 0."""
     return float(np.max(eigenvalues(system, method).real))
+
+
+def rightmost_eigenvalues(system: System, *, k: int = 6, shifts: Any = None,
+                          num_shifts: int = 8, tol: float = 1e-10) -> SparseSpectrumEstimate:
+    """Eigenvalues of a (large, sparse) system near shifts on the imaginary axis.
+
+    Shift-invert Arnoldi on the sparse pencil of DESIGN.md 3 without densifying
+    (:func:`asymdesign.sparse.rightmost_eigenvalues`). This is an *estimate* of the rightmost
+    part of the spectrum for comparison with a certificate: Arnoldi can miss eigenvalues far
+    from every shift, so it is never used to certify.
+    """
+    return _sparse_rightmost(system.M, system.Kd, system.Kp, k=k, shifts=shifts,
+                             num_shifts=num_shifts, tol=tol)
 
 
 def is_stable(system: System, method: str = "pencil") -> bool:

@@ -23,7 +23,7 @@ from .criteria import METHODS, certify
 from .exact import spectral_abscissa, stability_boundary
 from .system import System
 
-__all__ = ["EXAMPLES", "Example", "grasp3", "run_demo", "two_dof"]
+__all__ = ["EXAMPLES", "Example", "friction_chain", "grasp3", "run_demo", "two_dof"]
 
 _TWO_DOF_M = np.diag([1.0, 2.0])
 _TWO_DOF_KD = np.array([[0.40, 0.10], [0.10, 0.30]])
@@ -96,6 +96,53 @@ EXAMPLES: dict[str, Example] = {
         grasp3, 0.0, 4.0, "t (tangential/normal coupling ratio)",
     ),
 }
+
+
+def friction_chain(n_nodes: int, mu: float = 0.3, *, mass: float = 0.1,
+                   k_chain: float = 1e5, k_t: float = 1e4, k_n: float = 2e4,
+                   c_chain: float = 2.0, c_ground: float = 20.0,
+                   sparse: bool = True) -> System:
+    """A banded finite-element-like chain with friction coupling (brake-pad / fixture model).
+
+    ``n_nodes`` nodes in a line, each with a tangential ``u_i`` and a normal ``v_i`` degree of
+    freedom (``n = 2 n_nodes``, ordered ``u_0, v_0, u_1, v_1, ...``), mass ``mass`` [kg] each.
+    Neighbours are joined by springs ``k_chain`` [N/m] and dampers ``c_chain`` [N s/m] in both
+    directions (free ends). Every node rests on a frictional contact: normal stiffness ``k_n``,
+    tangential stiffness ``k_t``, dampers ``c_ground`` in both directions, and sliding friction
+    ``f_u = -mu f_n = -mu k_n v_i`` on the tangential degree of freedom, which gives the only
+    asymmetric entries ``Kp[u_i, v_i] = mu k_n`` (a follower-type circulatory force). The
+    contact stiffnesses ramp linearly from 0.8 to 1.2 times ``k_t``, ``k_n`` along the chain
+    (a non-uniform contact pressure).
+
+    Returns a ``scipy.sparse`` :class:`System` (block tridiagonal, bandwidth 3) unless
+    ``sparse=False``. ``alpha`` is bounded below by the ground stiffness, so the certificate
+    figures stay well conditioned as ``n_nodes`` grows.
+    """
+    import scipy.sparse as sps
+
+    if n_nodes < 1:
+        raise ValueError(f"n_nodes must be >= 1 (got {n_nodes})")
+    m = n_nodes
+    lap = sps.diags([-np.ones(m - 1), np.r_[1.0, 2.0 * np.ones(m - 2), 1.0] if m > 1
+                     else np.zeros(1), -np.ones(m - 1)], [-1, 0, 1])
+    eye = sps.identity(m)
+
+    ramp = sps.diags(0.8 + 0.4 * np.linspace(0.0, 1.0, m))  # contact pressure along the pad
+
+    def dofs(chain: float, ground_u, ground_v):
+        """Chain coupling plus ground terms, interleaved (u_i, v_i)."""
+        u = chain * lap + ground_u * eye
+        v = chain * lap + ground_v * eye
+        return sps.kron(u, sps.diags([1.0, 0.0])) + sps.kron(v, sps.diags([0.0, 1.0]))
+
+    M = mass * sps.identity(2 * m)
+    Kd = dofs(c_chain, c_ground, c_ground)
+    Kp = dofs(k_chain, k_t * ramp, k_n * ramp) + sps.kron(
+        ramp, sps.csr_matrix([[0.0, mu * k_n], [0.0, 0.0]]))
+    M, Kd, Kp = (sps.csr_matrix(X) for X in (M, Kd, Kp))
+    if not sparse:
+        M, Kd, Kp = (X.toarray() for X in (M, Kd, Kp))
+    return System(M, Kd, Kp, name=f"friction_chain({n_nodes}, mu={mu:g})")
 
 
 def run_demo(stream: TextIO) -> None:
