@@ -7,6 +7,7 @@ asymptotically stable whenever ``gamma < beta * sqrt(alpha)``; the damping-weigh
 ``rho(Kd^{-1} Ka) < sqrt(alpha)`` is never weaker.
 """
 
+from .batch import BatchCertificates, certify_batch
 from .criteria import (
     METHODS,
     Certificate,
@@ -29,12 +30,14 @@ from .exact import (
     spectral_abscissa,
     stability_boundary,
 )
+from .sweep import SweepResult, sweep
 from .system import System
 
 __version__ = "0.1.0"
 
 __all__ = [
     "METHODS",
+    "BatchCertificates",
     "Certificate",
     "Comparison",
     "DecayRate",
@@ -42,9 +45,11 @@ __all__ = [
     "LyapunovResult",
     "ModelError",
     "StabilityBoundary",
+    "SweepResult",
     "System",
     "__version__",
     "certify",
+    "certify_batch",
     "compare",
     "decay_rate",
     "eigenvalues",
@@ -54,4 +59,5 @@ __all__ = [
     "min_damping_scale",
     "spectral_abscissa",
     "stability_boundary",
+    "sweep",
 ]

@@ -26,6 +26,14 @@ Subcommands
     Build a grasp described in TOML/JSON (:mod:`asymdesign.grasp.study`): equilibrium, ``M``,
     ``Kd``, ``Kp``, force closure, friction utilization, the certificates and the exact spectral
     abscissa. Exit status 0 on success (whatever the verdicts), 2 for invalid input.
+``asymdesign sweep STUDY [--grid NAME=START:STOP:NUM ...] [--csv OUT.csv] [--json] [--exact]
+[--method M] [--scheduler ADDRESS] [--chunk-size N] [--progress | --quiet]``
+    Certify a parametric study (:func:`asymdesign.sweep.load_sweep_study`: a derivation study
+    with an optional ``[sweep]`` grid table) on every point of a Cartesian grid, batched
+    (:func:`asymdesign.sweep.sweep`), optionally with the exact spectral abscissa and on a Dask
+    scheduler; print a summary, write all points as CSV or print one JSON object. ``--grid``
+    adds or replaces axes of the file's grid. Exit status 0 on success (whatever the
+    verdicts), 2 for invalid input.
 ``asymdesign demo``
     Print the built-in demonstration.
 
@@ -76,14 +84,24 @@ def _rtol(text: str) -> float:
     return value
 
 
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be a positive integer (got {text})")
+    return value
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``asymdesign`` command.
 
     Returns
     -------
     argparse.ArgumentParser
-        With subcommands ``certify``, ``derive``, ``design``, ``grasp`` and ``demo`` and the
-        ``--version`` option.
+        With subcommands ``certify``, ``derive``, ``design``, ``grasp``, ``sweep`` and ``demo``
+        and the ``--version`` option.
     """
     parser = argparse.ArgumentParser(
         prog=_PROG,
@@ -162,6 +180,35 @@ def build_parser() -> argparse.ArgumentParser:
     gr.add_argument("--json", action="store_true", help="print one JSON object")
     gr.add_argument("--plot", metavar="OUT.png", default=None,
                     help="wedge: write the margins-vs-phi plot (format from the suffix)")
+
+    sw = sub.add_parser(
+        "sweep",
+        help="certify a parametric study on a grid of parameter values (batched, optional Dask)",
+        description="Certify a parametric study (TOML/JSON with [parameters], [system] and an "
+        "optional [sweep] grid) on every point of a Cartesian grid.",
+        epilog="exit status: 0 on success (whatever the verdicts), 2 for invalid input or usage",
+    )
+    sw.add_argument("file", metavar="STUDY", help="study file (.toml or .json)")
+    sw.add_argument("--grid", action="append", default=[], metavar="NAME=START:STOP:NUM",
+                    help="grid axis np.linspace(START, STOP, NUM) (or NAME=VALUE for one value); "
+                    "repeatable; replaces the file's axis of that name")
+    sw.add_argument("--csv", metavar="OUT.csv", default=None, help="write every grid point")
+    sw.add_argument("--json", action="store_true", help="print one JSON object")
+    sw.add_argument("--exact", action=argparse.BooleanOptionalAction, default=None,
+                    help="also compute the exact spectral abscissa (default: the file's "
+                    "[sweep] exact, else no)")
+    sw.add_argument("--method", choices=_METHOD_CHOICES, default=None,
+                    help="criterion (default: the file's [sweep] method, else best)")
+    sw.add_argument("--scheduler", metavar="ADDRESS", default=None,
+                    help="run the chunks on a Dask scheduler, e.g. tcp://host:8786 "
+                    "(needs asymdesign[distributed])")
+    sw.add_argument("--chunk-size", type=_positive_int, default=None, metavar="N",
+                    help="grid points per batch (default 65536)")
+    bar = sw.add_mutually_exclusive_group()
+    bar.add_argument("--progress", dest="progress", action="store_const", const=True,
+                     default=None, help="always show a progress bar on stderr")
+    bar.add_argument("--quiet", dest="progress", action="store_const", const=False,
+                     help="never show a progress bar (default: only on a terminal)")
 
     sub.add_parser(
         "demo",
@@ -544,6 +591,109 @@ def _wedge_report(stream: TextIO, study, w0: dict) -> None:
     print(f"  friction limit          atan(mu) = {_deg(study.phi_friction)}", file=stream)
 
 
+def _grid_option(text: str, declared: Sequence[str]):
+    """``NAME=START:STOP:NUM`` (np.linspace) or ``NAME=VALUE`` of ``--grid``."""
+    import numpy as np
+
+    name, sep, spec = text.partition("=")
+    name = name.strip()
+    usage = f"--grid {text!r}: expected NAME=START:STOP:NUM or NAME=VALUE"
+    if not sep or not name:
+        raise ModelError(usage)
+    if name not in declared:
+        raise ModelError(f"--grid {name}: unknown parameter (declared: {', '.join(declared)})")
+    parts = spec.split(":")
+    try:
+        if len(parts) == 3:
+            start, stop, num = float(parts[0]), float(parts[1]), int(parts[2])
+        elif len(parts) == 1:
+            start = stop = float(parts[0])
+            num = 1
+        else:
+            raise ValueError
+    except ValueError:
+        raise ModelError(usage) from None
+    if not (math.isfinite(start) and math.isfinite(stop)):
+        raise ModelError(f"--grid {name}: START and STOP must be finite")
+    if num < 1:
+        raise ModelError(f"--grid {name}: NUM must be a positive integer (got {num})")
+    return name, np.linspace(start, stop, num)
+
+
+def _sweep(args: argparse.Namespace) -> int:
+    from .sweep import DEFAULT_CHUNK_SIZE, load_sweep_study, sweep
+
+    try:
+        study = load_sweep_study(args.file)
+        declared = [p.name for p in study.system.params]
+        grid = dict(study.grid)
+        for text in args.grid:
+            name, axis = _grid_option(text, declared)
+            grid[name] = axis
+        missing = [p for p in declared if p not in grid]
+        if missing:
+            raise ModelError(f"{args.file}: no grid for parameter(s) {', '.join(missing)}: give "
+                             "them in [sweep] (e.g. s = { start = 0, stop = 1, num = 11 }) or "
+                             "with --grid NAME=START:STOP:NUM")
+        method = args.method or study.method
+        exact = study.exact if args.exact is None else args.exact
+        result = sweep(study.system, grid, method=method, exact=exact,
+                       chunk_size=args.chunk_size or DEFAULT_CHUNK_SIZE,
+                       client=args.scheduler, progress=args.progress)
+    except (ModelError, OSError) as exc:
+        return _error(exc)
+    except ImportError as exc:
+        return _error(exc)
+    if args.csv:
+        try:
+            result.to_csv(args.csv)
+        except OSError as exc:
+            return _error(f"cannot write {args.csv}: {exc.strerror or exc}")
+    if args.json:
+        print(dumps_json({"name": study.name, **result.to_dict()}), file=sys.stdout)
+    else:
+        _sweep_report(sys.stdout, args.file, study, result, args.csv)
+    return 0
+
+
+def _sweep_report(stream: TextIO, file: str, study, r, csv_path: str | None) -> None:
+    import numpy as np
+
+    label = f"{study.name} " if study.name else ""
+    print(f"sweep {label}(n = {r.n}) from {file}: {r.size} points, {r.n_invalid} invalid "
+          "(M or Kd not positive definite, or non-finite)", file=stream)
+    for name, axis in zip(r.parameters, r.axes, strict=True):
+        print(f"  {name}: {len(axis)} value(s) in [{_fmt(float(axis.min()))}, "
+              f"{_fmt(float(axis.max()))}]", file=stream)
+    print("", file=stream)
+    words = ("certified", "not certified", "inconclusive", "not applicable", "invalid")
+    rows = [["method", *words]]
+    for m in r.methods:
+        rows.append([m, *(str(int(np.count_nonzero(r.verdict[m] == w))) for w in words)])
+    for line in _columns(rows):
+        print(line, file=stream)
+    if r.abscissa is not None:
+        stable = r.abscissa < 0
+        print("", file=stream)
+        print(f"exact: {int(np.count_nonzero(stable))} stable, "
+              f"{int(np.count_nonzero(r.abscissa >= 0))} not stable", file=stream)
+        for m in r.methods:
+            wrong = int(np.count_nonzero(r.certified[m] & ~stable))
+            share = np.count_nonzero(r.certified[m]) / max(np.count_nonzero(stable), 1)
+            print(f"  {m}: certifies {share:.1%} of the stable points; certified but not "
+                  f"stable: {wrong}", file=stream)
+    if len(r.shape) == 1:
+        print("", file=stream)
+        keys = [*r.methods, *(["exact"] if r.abscissa is not None else [])]
+        for m in keys:
+            br = r.boundary(m)
+            text = ", ".join(f"({_fmt(a)}, {_fmt(b)})" for a, b in br) or "none on the grid"
+            what = "stability" if m == "exact" else "certification"
+            print(f"  {m} {what} changes between {r.parameters[0]} = {text}", file=stream)
+    if csv_path:
+        print(f"\n{r.size} rows written to {csv_path}", file=stream)
+
+
 def _demo(args: argparse.Namespace) -> int:
     from .examples import run_demo
 
@@ -573,7 +723,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         code = exc.code
         return code if isinstance(code, int) else (0 if code is None else EXIT_INVALID)
     command = {"certify": _certify, "derive": _derive, "design": _design,
-               "grasp": _grasp, "demo": _demo}[args.command]
+               "grasp": _grasp, "sweep": _sweep, "demo": _demo}[args.command]
     try:
         code = command(args)
         sys.stdout.flush()

@@ -55,7 +55,7 @@ __all__ = [
     "table",
 ]
 
-_TOP = {"name", "description", "parameters", "system", "derive"}
+_TOP = {"name", "description", "parameters", "system", "derive", "sweep"}  # [sweep]: sweep.py
 T = TypeVar("T")
 _ASSUMPTIONS = {"real", "positive", "nonnegative"}
 _DERIVE = {"methods", "parameter", "domain", "fixed", "exact"}

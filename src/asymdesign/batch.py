@@ -1,0 +1,862 @@
+"""Vectorized certificates for stacks of systems ``M[k] p'' + Kd[k] p' + Kp[k] p = 0``.
+
+:func:`certify_batch` computes, for ``N`` systems at once and without a Python loop over ``N``,
+the figures ``alpha, beta, gamma, gamma_d`` of DESIGN.md 2, their rounding-error estimates with the
+model of :mod:`asymdesign.criteria` and the verdicts of both sound certificates. For every item
+the result agrees with the per-system :func:`asymdesign.criteria.certify` (figures to rounding,
+verdicts identical away from the edges of the inconclusive band, where the batch errs towards
+"inconclusive"); ``BatchCertificates[i]`` is an ordinary :class:`~asymdesign.criteria.Certificate`.
+
+Algorithms by size (every path whitens with the Cholesky factor ``M = L L^T`` and never forms
+``M^{-1}``):
+
+``n = 1, 2``
+    Closed forms (DESIGN.md 4): explicit Cholesky factors, the whitened ``2 x 2`` matrices by
+    explicit forward substitution (the operations of ``congruence_solve``), their eigenvalues
+    ``(a+c)/2 -+ hypot((a-c)/2, b)`` with the cancellation-free ``det/lambda_max`` for the small
+    root, ``gamma = |k_a|/sqrt(det M)`` and ``gamma_d = |k_a|/sqrt(det Kd)``,
+    ``k_a = (Kp01 - Kp10)/2``, with ``sqrt(det M) = l00 l11`` from the factor.
+``n = 3``
+    ``gamma^2 = w^T M w / det M`` and ``gamma_d^2 = w^T Kd w / det Kd`` (``w`` the axial vector of
+    ``Ka``), evaluated as ``||L^T w|| / (l00 l11 l22)`` (a sum of squares, no cancellation);
+    ``alpha`` and ``beta`` by batched LAPACK ``eigvalsh`` of the whitened stacks. The closed-form
+    cubic is *not* used for them: near a double root it loses about ``sqrt(eps)`` of relative
+    accuracy, which the error model does not cover.
+``n >= 4``
+    Batched ``eigvalsh`` of the whitened stacks; skew norms from the top eigenvalue of
+    ``S^T S`` with ``S`` scaled by ``max|S|`` (as ``criteria._skew_norm``).
+
+Stacks are processed in blocks of ``_BLOCK`` items (the temporaries then stay in cache: measured
+2-3x faster than one pass over 10^6 items); every operation is per item, so the results do not
+depend on the blocking. Cholesky factors for ``n >= 3`` come from batched LAPACK ``potrf``
+(``np.linalg.cholesky``, the routine :class:`~asymdesign.system.System` uses), so an item is
+refused exactly when ``System`` would refuse it. Whitening uses batched forward substitution
+(structure-of-arrays loops over the ``n`` rows, vectorized over the stack) up to ``n = 12`` and
+``np.linalg.solve`` with the triangular factor above.
+
+Error model. Identical to ``criteria._invariants``:
+``err = SAFETY n eps (cond^2 (||A||_1/||B||_1 + |value|) + ||C||_F)``, where ``criteria`` takes
+``cond^2 = 1/RCONDB^2`` from LAPACK's 1-norm condition *estimate* of the Cholesky factor
+(``dtrcon``). Here ``cond^2 = (||L||_1 ||L^{-1}||_1)^2`` is the exact 1-norm condition number of
+the factor, from a batched triangular solve with the identity (for ``n = 2`` in closed form).
+Because the estimator never exceeds the quantity it estimates, this is ``>=`` criteria's value
+up to rounding, so the batch error estimates are never smaller. (The stand-in ``n * cond_2(M)`` with
+``cond_2`` from ``eigvalsh(M)`` was measured to fall to 0.07 of criteria's value, and below zero,
+for diagonally scaled ``M``: ``eigvalsh`` does not resolve the small eigenvalue of a badly scaled
+matrix, the triangular solve does.) As in ``criteria``, ``cond^2`` is capped at ``1/eps^2``.
+
+The verdict logic is ``criteria._certificate`` vectorized operation by operation (the same IEEE
+operations in the same order), including ``damping_weighted``'s ``hi = min(hi, shapiro hi)`` and
+``hi = inf`` when ``beta <= err_beta``.
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .criteria import (
+    _EPS,
+    DEFAULT_RTOL,
+    METHODS,
+    SAFETY,
+    Certificate,
+    Invariants,
+    _certificate,
+    best_of,
+)
+from .errors import ModelError
+from .system import SYMMETRY_RTOL
+
+__all__ = ["BATCH_METHODS", "VERDICTS", "BatchCertificates", "certify_batch", "stack_systems"]
+
+#: Keys of the per-method dictionaries of :class:`BatchCertificates`.
+BATCH_METHODS: tuple[str, ...] = (*METHODS, "best")
+#: Verdict words by code; the first four are those of ``Certificate.verdict``.
+VERDICTS: tuple[str, ...] = ("certified", "not certified", "inconclusive", "not applicable",
+                             "invalid")
+
+#: Item status codes (``BatchCertificates.status``) and their explanations.
+STATUS_OK, STATUS_NONFINITE, STATUS_M, STATUS_KD, STATUS_RANGE = 0, 1, 2, 3, 4
+STATUS_TEXT: dict[int, str] = {
+    STATUS_OK: "valid",
+    STATUS_NONFINITE: "the matrices contain NaN or infinite entries",
+    STATUS_M: "M is not positive definite",
+    STATUS_KD: "Kd is not positive definite",
+    STATUS_RANGE: "the certificate figures are out of float64 range",
+}
+
+_BLOCK = 16384  # items per internal block (measured fastest: the temporaries stay in cache)
+_SOA_MAX_N = 12  # structure-of-arrays triangular solves up to this size, LAPACK solve above
+_COND_SQ_MAX = 1.0 / (_EPS * _EPS)  # criteria: rcond = max(rcond, eps)
+
+
+class ItemError(ModelError):
+    """A ModelError about item ``index`` of a stack (``None``: a shared matrix).
+
+    ``detail`` is the message without the item label (``"Kd is not positive definite ..."``),
+    for callers that name the item differently (a grid point).
+    """
+
+    def __init__(self, message: str, index: int | None, detail: str):
+        super().__init__(message)
+        self.index = index
+        self.detail = detail
+
+
+def _item_error(key: str, index: int, stacked: bool, reason: str) -> ItemError:
+    label = f"{key}[{index}]" if stacked else key
+    return ItemError(f"{label} {reason}", index if stacked else None, f"{key} {reason}")
+
+
+# ---------------------------------------------------------------------------------------------
+# result
+# ---------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class BatchCertificates:
+    """Certificates of ``N`` systems, as arrays (``BatchCertificates[i]`` is a ``Certificate``).
+
+    Attributes
+    ----------
+    method : str
+        The method requested from :func:`certify_batch` (``"best"``, ``"shapiro"`` or
+        ``"damping_weighted"``); used by ``__getitem__`` and as the default of ``verdict``.
+    rtol : float
+        Minimum relative half-width of the inconclusive band.
+    n : int
+        Degrees of freedom of every system.
+    alpha, beta, gamma, gamma_d : ndarray, shape (N,)
+        ``lambda_min(Ks, M)``, ``lambda_min(Kd, M)``, ``||L^{-1} Ka L^{-T}||_2`` and
+        ``rho(Kd^{-1} Ka)`` (NaN for invalid items).
+    err_alpha, err_beta, err_gamma, err_gamma_d : ndarray, shape (N,)
+        Absolute rounding-error estimates (model of ``criteria``, see the module docstring).
+    ratio, margin, certified, inconclusive, applicable, tolerance, admissible_scale : dict
+        Keyed by ``"shapiro"``, ``"damping_weighted"`` and ``"best"``; arrays of shape (N,) with
+        the meaning of the :class:`~asymdesign.criteria.Certificate` fields. Invalid items have
+        NaN figures and are neither certified, applicable nor inconclusive.
+    best : ndarray of str, shape (N,)
+        The winning method per item, as ``criteria.best_of``: certified first, then the smallest
+        ratio, ties to ``"shapiro"`` (``""`` for invalid items).
+    status : ndarray of int8, shape (N,)
+        0 for valid items; otherwise the reason code of :data:`STATUS_TEXT` (only with
+        ``certify_batch(..., invalid="mark")``).
+    """
+
+    method: str
+    rtol: float
+    n: int
+    alpha: np.ndarray
+    beta: np.ndarray
+    gamma: np.ndarray
+    gamma_d: np.ndarray
+    err_alpha: np.ndarray
+    err_beta: np.ndarray
+    err_gamma: np.ndarray
+    err_gamma_d: np.ndarray
+    ratio: dict[str, np.ndarray]
+    margin: dict[str, np.ndarray]
+    certified: dict[str, np.ndarray]
+    inconclusive: dict[str, np.ndarray]
+    applicable: dict[str, np.ndarray]
+    tolerance: dict[str, np.ndarray]
+    admissible_scale: dict[str, np.ndarray]
+    best: np.ndarray
+    status: np.ndarray
+
+    def __len__(self) -> int:
+        return int(self.alpha.shape[0])
+
+    @property
+    def valid(self) -> np.ndarray:
+        """Boolean mask of the items whose matrices are valid (``status == 0``)."""
+        return self.status == STATUS_OK
+
+    def verdict_codes(self, method: str | None = None) -> np.ndarray:
+        """Verdicts as int8 codes into :data:`VERDICTS`."""
+        m = self._method(method)
+        code = np.where(self.applicable[m], np.int8(1), np.int8(3)).astype(np.int8)
+        code[self.inconclusive[m]] = 2
+        code[self.certified[m]] = 0
+        code[self.status != STATUS_OK] = 4
+        return code
+
+    def verdict(self, method: str | None = None) -> np.ndarray:
+        """Per-item verdict words: ``"certified"``, ``"not certified"``, ``"inconclusive"``,
+        ``"not applicable"`` (as ``Certificate.verdict``) or ``"invalid"``."""
+        return np.asarray(VERDICTS)[self.verdict_codes(method)]
+
+    def invariants(self, i: int) -> Invariants:
+        """The :class:`~asymdesign.criteria.Invariants` of item ``i``."""
+        i = self._index(i)
+        return Invariants(*(float(getattr(self, k)[i]) for k in (
+            "alpha", "beta", "gamma", "gamma_d", "err_alpha", "err_beta", "err_gamma",
+            "err_gamma_d")))
+
+    def __getitem__(self, i: int) -> Certificate:
+        """The ordinary ``Certificate`` of item ``i`` for :attr:`method` (``"best"``: the winner).
+
+        Built by ``criteria._certificate`` from the item's figures, so reason strings and
+        verdicts are those of the per-system code. ``ModelError`` for an invalid item.
+        """
+        inv = self.invariants(i)
+        if self.method == "best":
+            return best_of({m: _certificate(inv, m, self.rtol) for m in METHODS})
+        return _certificate(inv, self.method, self.rtol)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain-Python lists (floats may be NaN/inf; see ``asymdesign.io.dumps_json``)."""
+        out: dict[str, Any] = {"method": self.method, "rtol": self.rtol, "n": self.n}
+        for key in ("alpha", "beta", "gamma", "gamma_d", "err_alpha", "err_beta", "err_gamma",
+                    "err_gamma_d"):
+            out[key] = getattr(self, key).tolist()
+        for key in ("ratio", "margin", "certified", "inconclusive", "applicable", "tolerance",
+                    "admissible_scale"):
+            out[key] = {m: v.tolist() for m, v in getattr(self, key).items()}
+        out["verdict"] = {m: self.verdict(m).tolist() for m in BATCH_METHODS}
+        out["best"] = self.best.tolist()
+        out["status"] = self.status.tolist()
+        return out
+
+    def _method(self, method: str | None) -> str:
+        m = self.method if method is None else method
+        if m not in BATCH_METHODS:
+            raise ModelError(f"method: unknown method {m!r}; choose one of "
+                             f"{', '.join(BATCH_METHODS)}")
+        return m
+
+    def _index(self, i: Any) -> int:
+        if isinstance(i, bool) or not isinstance(i, numbers.Integral):
+            raise TypeError(f"BatchCertificates indices must be integers (got {type(i).__name__})")
+        size = len(self)
+        k = int(i) + size if int(i) < 0 else int(i)
+        if not 0 <= k < size:
+            raise IndexError(f"index {int(i)} out of range for {size} certificate(s)")
+        if self.status[k] != STATUS_OK:
+            raise ModelError(f"item {k} is invalid: {STATUS_TEXT[int(self.status[k])]}")
+        return k
+
+
+# ---------------------------------------------------------------------------------------------
+# public entry point
+# ---------------------------------------------------------------------------------------------
+def certify_batch(M: Any, Kd: Any, Kp: Any, method: str = "best", *,
+                  rtol: float = DEFAULT_RTOL, invalid: str = "raise") -> BatchCertificates:
+    """Certify ``N`` systems ``M[k] p'' + Kd[k] p' + Kp[k] p = 0`` at once (vectorized).
+
+    Parameters
+    ----------
+    M, Kd, Kp : array_like, shape (N, n, n) or (n, n)
+        Stacks of matrices; a single ``(n, n)`` matrix (or a stack of one) is shared by every
+        item. ``M`` and ``Kd`` must be symmetric entrywise,
+        ``|A_ij - A_ji| <= 1e-10 sqrt(|A_ii A_jj|)`` (the rule of ``System``; they are used
+        symmetrized), and positive definite (Cholesky).
+    method : {"best", "shapiro", "damping_weighted"}
+        The method of ``result[i]`` and of ``result.verdict()``; all methods are computed.
+    rtol : float
+        Minimum relative half-width of the inconclusive band around ``ratio = 1``.
+    invalid : {"raise", "mark"}
+        What to do with an item whose ``M`` or ``Kd`` is not positive definite, whose entries are
+        not finite or whose figures overflow: ``"raise"`` a ModelError naming the matrix and the
+        first failing index (``"Kd[17] is not positive definite (smallest eigenvalue -0.3)"``),
+        or ``"mark"`` it (``status != 0``, NaN figures, verdict ``"invalid"``).
+
+    Returns
+    -------
+    BatchCertificates
+
+    Raises
+    ------
+    ModelError
+        Bad shapes (naming the matrix), non-symmetric ``M``/``Kd`` (naming the first index),
+        and with ``invalid="raise"`` the per-item failures above.
+
+    Notes
+    -----
+    Formulas: DESIGN.md 2.1 (``gamma < beta sqrt(alpha)``), 2.2 (``gamma_d < sqrt(alpha)``) and
+    4 (closed forms); algorithms and the error model are described in the module docstring. The
+    figures certify the matrices as given in float64 (no input error is added, as in
+    ``certify`` without ``input_error``).
+    """
+    if method not in BATCH_METHODS:
+        raise ModelError(f"method: unknown method {method!r}; choose one of "
+                         f"{', '.join(BATCH_METHODS)}")
+    result, _ = evaluate(M, Kd, Kp, rtol=rtol, invalid=invalid, method=method)
+    return result
+
+
+# ---------------------------------------------------------------------------------------------
+# implementation
+# ---------------------------------------------------------------------------------------------
+def evaluate(M: Any, Kd: Any, Kp: Any, *, rtol: float = DEFAULT_RTOL, invalid: str = "raise",
+             method: str = "best", abscissa: bool = False, size: int | None = None
+             ) -> tuple[BatchCertificates, np.ndarray | None]:
+    """:func:`certify_batch` plus, with ``abscissa=True``, the spectral abscissa of every item.
+
+    The abscissa is the largest real part of the eigenvalues of the mass-whitened first-order
+    matrix ``[[0, I], [-Kp~, -Kd~]]`` (``np.linalg.eigvals`` on the stack), i.e.
+    ``exact.spectral_abscissa(system, method="whitened")``; NaN for invalid items. ``size``
+    forces ``N`` (every stack must then hold 1 or ``size`` matrices).
+    """
+    if invalid not in ("raise", "mark"):
+        raise ModelError(f"invalid: must be 'raise' or 'mark' (got {invalid!r})")
+    if not (isinstance(rtol, numbers.Real) and math.isfinite(rtol) and rtol >= 0):
+        raise ModelError(f"rtol must be a finite non-negative number (got {rtol!r})")
+    rtol = float(rtol)
+    raw = {"M": _as_stack("M", M), "Kd": _as_stack("Kd", Kd), "Kp": _as_stack("Kp", Kp)}
+    n = raw["M"].shape[-1]
+    if n == 0:
+        raise ModelError("M is empty: a system needs at least one degree of freedom")
+    for key, A in raw.items():
+        if A.shape[-1] != n:
+            raise ModelError(f"{key} has matrices of shape {A.shape[1:]}, but M has {(n, n)}")
+    N = _batch_size(raw, size)
+    stacked = {key: A.ndim == 3 and A.shape[0] == N for key, A in raw.items()}
+    parts = []
+    for a in range(0, N, _BLOCK) if N else [0]:  # blocks: cache-friendly, identical results
+        b = min(a + _BLOCK, N)
+        block = {key: (A[a:b] if stacked[key] else A) for key, A in raw.items()}
+        parts.append(_block(block, stacked, b - a, a, invalid, abscissa))
+    fig = {k: np.concatenate([p[0][k] for p in parts]) for k in parts[0][0]}
+    status = np.concatenate([p[1] for p in parts])
+    result = _assemble(fig, status, n, rtol, method)
+    absc = np.concatenate([p[2] for p in parts]) if abscissa else None
+    return result, absc
+
+
+def _block(raw: dict[str, np.ndarray], stacked: dict[str, bool], N: int, offset: int,
+           invalid: str, abscissa: bool):
+    """Figures, status and abscissa of ``N`` items (item ``i`` is ``offset + i`` overall)."""
+    n = raw["M"].shape[-1]
+    status = np.zeros(N, dtype=np.int8)
+    mats = {}
+    for key, A in raw.items():
+        mats[key] = _finite(key, A, N, stacked[key], offset, status, invalid)
+    for key in ("M", "Kd"):
+        mats[key] = _symmetrize(key, mats[key], stacked[key], offset)
+    with np.errstate(all="ignore"):
+        if N == 0:
+            fig = {k: np.zeros(0, dtype=bool if k.startswith("ok_") else np.float64)
+                   for k in _FIGURES}
+            kp_w = kd_w = None
+        elif n <= 2:
+            fig, kp_w, kd_w = _small(mats, n, abscissa)
+        else:
+            fig, kp_w, kd_w = _general(mats, n, abscissa)
+    ok = {key: np.broadcast_to(fig.pop(f"ok_{key}"), (N,)) for key in ("M", "Kd")}
+    fig = {k: np.broadcast_to(np.asarray(v, dtype=np.float64), (N,)).copy()
+           for k, v in fig.items()}
+    bad = {key: ~ok[key] & (status == STATUS_OK) for key in ("M", "Kd")}
+    either = bad["M"] | bad["Kd"]
+    if invalid == "raise" and np.any(either):  # the first failing item; at it, M before Kd
+        i = int(np.argmax(either))
+        key = "M" if bad["M"][i] else "Kd"
+        A = mats[key][i if mats[key].shape[0] > 1 else 0]
+        lam = float(np.linalg.eigvalsh(A)[0])
+        raise _item_error(key, offset + i, stacked[key],
+                          f"is not positive definite (smallest eigenvalue {lam:.3g})")
+    status[bad["Kd"]] = STATUS_KD
+    status[bad["M"]] = STATUS_M
+    figures = ("alpha", "beta", "gamma", "gamma_d")
+    nonfinite = ~np.all([np.isfinite(fig[k]) for k in figures], axis=0) & (status == STATUS_OK)
+    if invalid == "raise" and np.any(nonfinite):
+        i = int(np.argmax(nonfinite))
+        vals = ", ".join(f"{k}={fig[k][i]:.3g}" for k in figures)
+        why = (f"in float64 ({vals}); are the matrices' entries within a few hundred decades "
+               "of each other?")
+        raise ItemError(f"cannot compute the certificate figures of item {offset + i} {why}",
+                        offset + i, f"cannot compute the certificate figures {why}")
+    status[nonfinite] = STATUS_RANGE
+    absc = None
+    if abscissa:
+        absc = np.full(N, np.nan)
+        if N:
+            absc = _abscissa(kp_w, kd_w, n, N)
+            absc[status != STATUS_OK] = np.nan
+    return fig, status, absc
+
+
+_FIGURES = ("alpha", "beta", "gamma", "gamma_d", "err_alpha", "err_beta", "err_gamma",
+            "err_gamma_d", "ok_M", "ok_Kd")
+
+
+def _as_stack(name: str, value: Any) -> np.ndarray:
+    try:
+        arr = np.asarray(value)
+    except (ValueError, TypeError) as exc:
+        raise ModelError(f"{name} is not a rectangular numeric array ({exc})") from None
+    if arr.dtype.kind not in "iuf":
+        raise ModelError(f"{name} must contain real numbers (got dtype {arr.dtype})")
+    if arr.ndim not in (2, 3):
+        raise ModelError(f"{name} must be an (n, n) matrix or an (N, n, n) stack "
+                         f"(got shape {arr.shape})")
+    if arr.shape[-1] != arr.shape[-2]:
+        raise ModelError(f"{name} must hold square matrices (got shape {arr.shape})")
+    return arr.astype(np.float64, copy=False)
+
+
+def _batch_size(raw: dict[str, np.ndarray], size: int | None) -> int:
+    lengths = {k: (A.shape[0] if A.ndim == 3 else 1) for k, A in raw.items()}
+    sizes = {v for v in lengths.values() if v != 1}
+    if size is not None:
+        for key, v in lengths.items():
+            if v not in (1, size):
+                raise ModelError(f"{key} holds {v} matrices for {size} point(s)")
+        return int(size)
+    if len(sizes) > 1:
+        desc = ", ".join(f"{k}: {v}" for k, v in lengths.items())
+        raise ModelError(f"stacks of different lengths ({desc}); each must hold N matrices or "
+                         "a single shared one")
+    if sizes:
+        return sizes.pop()
+    # every input a single matrix: one system (or a stack of 0 if any has length 0)
+    return 1
+
+
+def _finite(key: str, A: np.ndarray, N: int, stacked: bool, offset: int, status: np.ndarray,
+            invalid: str) -> np.ndarray:
+    """A (B, n, n) stack (B = N, or 1 shared); non-finite items raise or are marked and
+    replaced (``M``, ``Kd`` by ``I``, ``Kp`` by 0)."""
+    A = A if A.ndim == 3 else A[None]
+    bad = ~np.isfinite(A).all(axis=(1, 2))
+    if not np.any(bad):
+        return A
+    i = int(np.argmax(bad))
+    if invalid == "raise" or not stacked:  # a shared matrix is the model's, not an item's
+        entry = tuple(int(k) for k in np.argwhere(~np.isfinite(A[i]))[0])
+        raise _item_error(key, offset + i, stacked,
+                          f"contains NaN or infinite entries (first at entry {entry})")
+    status[np.broadcast_to(bad, status.shape) & (status == STATUS_OK)] = STATUS_NONFINITE
+    A = A.copy()
+    A[bad] = np.eye(A.shape[-1]) if key != "Kp" else 0.0
+    return A
+
+
+def _symmetrize(key: str, A: np.ndarray, stacked: bool, offset: int = 0) -> np.ndarray:
+    """Check ``|A_ij - A_ji| <= 1e-10 sqrt(|A_ii A_jj|)`` per item and return ``(A + A^T)/2``.
+
+    The rule and fallback of ``system._symmetrize``: non-positive diagonals are compared against
+    ``max|A|`` (or 1 for a zero matrix). Only items with a nonzero skew part are examined.
+    """
+    At = np.swapaxes(A, 1, 2)
+    skew = A - At
+    B, n = A.shape[0], A.shape[-1]
+    rows = np.flatnonzero(np.any(skew != 0, axis=(1, 2))) if B else np.zeros(0, dtype=int)
+    if rows.size:
+        S, X = skew[rows], A[rows]
+        diag = np.abs(np.diagonal(X, axis1=1, axis2=2))
+        fallback = np.abs(X).reshape(rows.size, n * n).max(axis=1)
+        fallback = np.where(fallback > 0, fallback, 1.0)
+        d = np.sqrt(np.where(diag > 0, diag, fallback[:, None]))
+        worst = np.abs(S / (d[:, :, None] * d[:, None, :])).reshape(rows.size, n * n).max(axis=1)
+        bad = worst > SYMMETRY_RTOL
+        if np.any(bad):
+            k = int(np.argmax(bad))
+            raise _item_error(key, offset + int(rows[k]), stacked,
+                              f"is not symmetric (max |{key}_ij - {key}_ji| / sqrt(|{key}_ii "
+                              f"{key}_jj|) = {worst[k]:.3g} > tolerance {SYMMETRY_RTOL:.3g})")
+        return 0.5 * (A + At)
+    return A
+
+
+def _err(n: int, cond_sq, a_norm, b_norm, value, c_norm):
+    """``SAFETY n eps (cond^2 (||A||/||B|| + |value|) + ||C||_F)`` (``criteria._err``)."""
+    return SAFETY * n * _EPS * (cond_sq * (a_norm / b_norm + np.abs(value)) + c_norm)
+
+
+def _one_norm(A: np.ndarray) -> np.ndarray:
+    """Per-item 1-norm (largest column sum) of a (B, n, n) stack."""
+    return np.abs(A).sum(axis=1).max(axis=1)
+
+
+def _cap(cond_sq):
+    return np.where(np.isfinite(cond_sq), np.minimum(cond_sq, _COND_SQ_MAX), _COND_SQ_MAX)
+
+
+# ----------------------------------------------------------------------------- n = 1, 2
+def _chol2(a00, a01, a11):
+    """Explicit 2x2 Cholesky (LAPACK potf2's operations): ``l00, l10, l11`` and success."""
+    ok0 = a00 > 0
+    l00 = np.sqrt(np.where(ok0, a00, 1.0))
+    l10 = a01 / l00
+    t = a11 - l10 * l10
+    ok = ok0 & (t > 0)
+    l11 = np.sqrt(np.where(ok, t, 1.0))
+    return np.where(ok, l00, 1.0), np.where(ok, l10, 0.0), l11, ok
+
+
+def _whiten2(l00, l10, l11, x00, x01, x10, x11):
+    """``C = L^{-1} X L^{-T}`` by the two forward substitutions of ``congruence_solve``."""
+    y00, y01 = x00 / l00, x01 / l00
+    y10, y11 = (x10 - l10 * y00) / l11, (x11 - l10 * y01) / l11
+    c00, c10 = y00 / l00, y10 / l00
+    c01, c11 = (y01 - l10 * c00) / l11, (y11 - l10 * c10) / l11
+    return c00, c01, c10, c11
+
+
+def _eig2(a, b, c):
+    """Eigenvalues ``(lmin, lmax)`` of ``[[a, b], [b, c]]``: ``m -+ hypot((a-c)/2, b)``, the
+    root of the smaller magnitude as ``det / (other root)`` (no cancellation)."""
+    m = 0.5 * (a + c)
+    h = np.hypot(0.5 * (a - c), b)
+    det = a * c - b * b
+    big_hi, big_lo = m + h, m - h
+    lmin = np.where(m < 0, big_lo, np.where(big_hi != 0, det / big_hi, 0.0))
+    lmax = np.where(m < 0, np.where(big_lo != 0, det / big_lo, 0.0), big_hi)
+    return lmin, lmax
+
+
+def _cond2(l00, l10, l11):
+    """``(||L||_1 ||L^{-1}||_1)^2`` of ``L = [[l00, 0], [l10, l11]]``, capped at ``1/eps^2``;
+    ``L^{-1} = [[1/l00, 0], [-l10/(l00 l11), 1/l11]]``."""
+    n1 = np.maximum(np.abs(l00) + np.abs(l10), np.abs(l11))
+    inv1 = np.maximum(1.0 / np.abs(l00) + np.abs(l10) / np.abs(l00 * l11), 1.0 / np.abs(l11))
+    return _cap((n1 * inv1) ** 2)
+
+
+def _small(mats: dict[str, np.ndarray], n: int, abscissa: bool):
+    """Closed forms for ``n = 1, 2`` on structure-of-arrays entries (each a vector over items)."""
+    M, Kd, Kp = (_soa(mats[k]) for k in ("M", "Kd", "Kp"))
+    if n == 1:
+        m, d, p = M[0, 0], Kd[0, 0], Kp[0, 0]
+        okM, okD = m > 0, d > 0
+        l = np.sqrt(np.where(okM, m, 1.0))
+        alpha, beta = p / l / l, d / l / l
+        zero, one = np.zeros_like(alpha), np.ones_like(alpha)
+        fig = _errors(n, alpha, beta, zero, zero, one, one, np.abs(m), np.abs(d), np.abs(p),
+                      zero, np.abs(alpha), np.abs(beta), zero, zero)
+        fig.update(ok_M=okM, ok_Kd=okD)
+        return fig, alpha[:, None, None], beta[:, None, None]
+    l00, l10, l11, okM = _chol2(M[0, 0], M[1, 0], M[1, 1])
+    r00, r10, r11, okD = _chol2(Kd[0, 0], Kd[1, 0], Kd[1, 1])
+    ks01 = 0.5 * (Kp[0, 1] + Kp[1, 0])
+    ka = 0.5 * (Kp[0, 1] - Kp[1, 0])  # Ka = [[0, ka], [-ka, 0]]
+    s = _whiten2(l00, l10, l11, Kp[0, 0], ks01, ks01, Kp[1, 1])
+    d = _whiten2(l00, l10, l11, Kd[0, 0], Kd[0, 1], Kd[1, 0], Kd[1, 1])
+    sa, sb, sc = s[0], 0.5 * (s[1] + s[2]), s[3]
+    da, db, dc = d[0], 0.5 * (d[1] + d[2]), d[3]
+    alpha = _eig2(sa, sb, sc)[0]
+    beta = _eig2(da, db, dc)[0]
+    gamma = np.abs(ka) / (l00 * l11)
+    gamma_d = np.abs(ka) / (r00 * r11)
+
+    def norm1(a00, a01, a10, a11):
+        return np.maximum(np.abs(a00) + np.abs(a10), np.abs(a01) + np.abs(a11))
+
+    root2 = math.sqrt(2.0)
+    ka_norm = np.abs(ka)
+    fig = _errors(n, alpha, beta, gamma, gamma_d, _cond2(l00, l10, l11), _cond2(r00, r10, r11),
+                  norm1(M[0, 0], M[0, 1], M[1, 0], M[1, 1]),
+                  norm1(Kd[0, 0], Kd[0, 1], Kd[1, 0], Kd[1, 1]),
+                  norm1(Kp[0, 0], ks01, ks01, Kp[1, 1]), ka_norm,
+                  np.hypot(np.hypot(sa, sc), root2 * sb), np.hypot(np.hypot(da, dc), root2 * db),
+                  root2 * gamma, root2 * gamma_d)
+    fig.update(ok_M=okM, ok_Kd=okD)
+    kp_w = kd_w = None
+    if abscissa:
+        kw = ka / (l00 * l11)  # L^{-1} J L^{-T} = J / det L for J = [[0, 1], [-1, 0]]
+        kp_w = np.stack([np.stack([sa, sb + kw], -1), np.stack([sb - kw, sc], -1)], -2)
+        kd_w = np.stack([np.stack([da, db], -1), np.stack([db, dc], -1)], -2)
+    return fig, kp_w, kd_w
+
+
+def _errors(n, alpha, beta, gamma, gamma_d, cond_L, cond_R, m_norm, d_norm, ks_norm, ka_norm,
+            fro_s, fro_d, fro_a, fro_ar) -> dict[str, np.ndarray]:
+    """The error estimates of ``criteria._invariants`` (without input errors)."""
+    return {
+        "alpha": alpha, "beta": beta, "gamma": gamma, "gamma_d": gamma_d,
+        "err_alpha": _err(n, cond_L, ks_norm, m_norm, alpha, fro_s),
+        "err_beta": _err(n, cond_L, d_norm, m_norm, beta, fro_d),
+        "err_gamma": _err(n, cond_L, ka_norm, m_norm, gamma, fro_a),
+        "err_gamma_d": _err(n, cond_R, ka_norm, d_norm, gamma_d, fro_ar),
+    }
+
+
+# ----------------------------------------------------------------------------- n >= 3
+def _cholesky(A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Batched LAPACK Cholesky ``(L, ok)``; failing items get ``L = I`` and ``ok = False``."""
+    try:
+        return np.linalg.cholesky(A), np.ones(A.shape[0], dtype=bool)
+    except np.linalg.LinAlgError:
+        pass
+    ok = np.ones(A.shape[0], dtype=bool)
+    gufunc = getattr(getattr(np.linalg, "_umath_linalg", None), "cholesky_lo", None)
+    if gufunc is not None:  # the kernel behind np.linalg.cholesky: NaN factors for failures
+        with np.errstate(invalid="ignore"):
+            L = gufunc(A, signature="d->d")
+        ok = np.isfinite(L).all(axis=(1, 2))
+    else:  # pragma: no cover - bisection for the first failures, log2(N) LAPACK calls each
+        _mark_failures(A, 0, A.shape[0], ok)
+    A = A.copy()
+    A[~ok] = np.eye(A.shape[-1])
+    return np.linalg.cholesky(A), ok
+
+
+def _mark_failures(A: np.ndarray, lo: int, hi: int, ok: np.ndarray) -> None:  # pragma: no cover
+    try:
+        np.linalg.cholesky(A[lo:hi])
+        return
+    except np.linalg.LinAlgError:
+        if hi - lo == 1:
+            ok[lo] = False
+            return
+    mid = (lo + hi) // 2
+    _mark_failures(A, lo, mid, ok)
+    _mark_failures(A, mid, hi, ok)
+
+
+def _soa(A: np.ndarray) -> np.ndarray:
+    """(B, n, n) -> contiguous (n, n, B): each entry a vector over the stack."""
+    return np.ascontiguousarray(np.moveaxis(A, 0, -1))
+
+
+def _aos(A: np.ndarray) -> np.ndarray:
+    """(n, n, B) -> (B, n, n) view."""
+    return np.moveaxis(A, -1, 0)
+
+
+def _forward_soa(L: np.ndarray, X: np.ndarray) -> np.ndarray:
+    """``L^{-1} X`` for lower-triangular ``L`` (n, n, B) and ``X`` (n, m, B'), SoA layout:
+    forward substitution ``y_i = (x_i - sum_{k<i} l_ik y_k) / l_ii`` (as LAPACK ``dtrsm``),
+    vectorized over the stack."""
+    n = L.shape[0]
+    B = max(L.shape[-1], X.shape[-1])
+    Y = np.empty((n, X.shape[1], B))
+    for i in range(n):
+        acc = np.array(np.broadcast_to(X[i], Y.shape[1:]))
+        for k in range(i):
+            acc -= L[i, k] * Y[k]
+        Y[i] = acc / L[i, i]
+    return Y
+
+
+def _congruence_soa(L: np.ndarray, X: np.ndarray) -> np.ndarray:
+    """``L^{-1} X L^{-T}`` in SoA layout: ``Y = L^{-1} X``, then ``(L^{-1} Y^T)^T``."""
+    Y = _forward_soa(L, X)
+    return _forward_soa(L, Y.transpose(1, 0, 2)).transpose(1, 0, 2)
+
+
+def _sym_soa(C: np.ndarray) -> np.ndarray:
+    return 0.5 * (C + C.transpose(1, 0, 2))
+
+
+def _skew_soa(C: np.ndarray) -> np.ndarray:
+    return 0.5 * (C - C.transpose(1, 0, 2))
+
+
+def _one_norm_soa(A: np.ndarray) -> np.ndarray:
+    """Per-item 1-norm (largest column sum) of an (n, n, B) stack."""
+    return np.abs(A).sum(axis=0).max(axis=0)
+
+
+def _fro_soa(A: np.ndarray) -> np.ndarray:
+    return np.sqrt(np.sum(A * A, axis=(0, 1)))
+
+
+def _cond_factor(L: np.ndarray, Lsoa: np.ndarray | None) -> np.ndarray:
+    """``(||L||_1 ||L^{-1}||_1)^2`` per item, capped at ``1/eps^2`` (``L^{-1}`` by triangular
+    solves with the identity; only its norm is used)."""
+    n = L.shape[-1]
+    if Lsoa is not None:
+        inv = _forward_soa(Lsoa, np.eye(n)[:, :, None])
+        return _cap((_one_norm_soa(Lsoa) * _one_norm_soa(inv)) ** 2)
+    inv = np.linalg.solve(L, np.broadcast_to(np.eye(n), L.shape))
+    return _cap((_one_norm(L) * _one_norm(inv)) ** 2)
+
+
+def _skew_norm(S: np.ndarray) -> np.ndarray:
+    """``s sqrt(lambda_max((S/s)^T (S/s)))``, ``s = max|S|`` (``criteria._skew_norm``), for a
+    (B, n, n) stack of skew matrices."""
+    n = S.shape[-1]
+    scale = np.abs(S).reshape(S.shape[0], n * n).max(axis=1)
+    safe = np.where(scale > 0, scale, 1.0)
+    S = S / safe[:, None, None]
+    G = np.swapaxes(S, 1, 2) @ S
+    G = 0.5 * (G + np.swapaxes(G, 1, 2))
+    top = np.linalg.eigvalsh(G)[:, -1]
+    return np.where(scale > 0, safe * np.sqrt(np.maximum(top, 0.0)), 0.0)
+
+
+def _gamma3(L: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """``||L^{-1} Ka L^{-T}||_2`` for n = 3 in SoA: the whitened skew matrix has axial vector
+    ``L^T w / det L`` (``w`` the axial vector of ``Ka``), and a 3x3 skew matrix's norm is the
+    length of its axial vector; so ``gamma^2 = w^T M w / det M``, evaluated as
+    ``||L^T w|| / (l00 l11 l22)`` (no cancellation)."""
+    v = [sum(L[j, i] * w[j] for j in range(i, 3)) for i in range(3)]
+    return np.hypot(np.hypot(v[0], v[1]), v[2]) / (L[0, 0] * L[1, 1] * L[2, 2])
+
+
+def _general(mats: dict[str, np.ndarray], n: int, abscissa: bool):
+    """``n >= 3``: LAPACK Cholesky and eigvalsh; SoA whitening up to ``_SOA_MAX_N``."""
+    M, Kd, Kp = mats["M"], mats["Kd"], mats["Kp"]
+    L, okM = _cholesky(M)
+    R, okD = _cholesky(Kd)
+    if n > _SOA_MAX_N:
+        return _general_aos(M, Kd, Kp, L, R, okM, okD, n, abscissa)
+    Ms, Kds, Kps, Ls, Rs = (_soa(X) for X in (M, Kd, Kp, L, R))
+    Ks, Ka = _sym_soa(Kps), _skew_soa(Kps)
+    ks_w = _sym_soa(_congruence_soa(Ls, Ks))
+    kd_w = _sym_soa(_congruence_soa(Ls, Kds))
+    alpha = np.linalg.eigvalsh(_aos(ks_w))[:, 0]
+    beta = np.linalg.eigvalsh(_aos(kd_w))[:, 0]
+    ka_w = None
+    if n == 3:
+        # Ka = [[0, -w3, w2], [w3, 0, -w1], [-w2, w1, 0]]
+        w = (Ka[2, 1], Ka[0, 2], Ka[1, 0])
+        gamma, gamma_d = _gamma3(Ls, w), _gamma3(Rs, w)
+        fro_a, fro_ar = math.sqrt(2.0) * gamma, math.sqrt(2.0) * gamma_d  # ||S||_F = sqrt2 |w|
+        if abscissa:
+            ka_w = _skew_soa(_congruence_soa(Ls, Ka))
+    else:
+        ka_w = _skew_soa(_congruence_soa(Ls, Ka))
+        ka_r = _skew_soa(_congruence_soa(Rs, Ka))
+        gamma, gamma_d = _skew_norm(_aos(ka_w)), _skew_norm(_aos(ka_r))
+        fro_a, fro_ar = _fro_soa(ka_w), _fro_soa(ka_r)
+    fig = _errors(n, alpha, beta, gamma, gamma_d, _cond_factor(L, Ls), _cond_factor(R, Rs),
+                  _one_norm_soa(Ms), _one_norm_soa(Kds), _one_norm_soa(Ks), _one_norm_soa(Ka),
+                  _fro_soa(ks_w), _fro_soa(kd_w), fro_a, fro_ar)
+    fig.update(ok_M=okM, ok_Kd=okD)
+    if not abscissa:
+        return fig, None, None
+    return fig, _aos(ks_w + ka_w), _aos(kd_w)
+
+
+def _general_aos(M, Kd, Kp, L, R, okM, okD, n: int, abscissa: bool):
+    """Large ``n``: whitening by ``np.linalg.solve`` with the triangular factors."""
+
+    def congruence(F: np.ndarray, X: np.ndarray) -> np.ndarray:
+        Y = np.linalg.solve(F, X)
+        return np.swapaxes(np.linalg.solve(F, np.swapaxes(Y, 1, 2)), 1, 2)
+
+    def sym(C: np.ndarray) -> np.ndarray:
+        return 0.5 * (C + np.swapaxes(C, 1, 2))
+
+    def fro(C: np.ndarray) -> np.ndarray:
+        return np.sqrt(np.sum(C * C, axis=(1, 2)))
+
+    Ks = sym(Kp)
+    Ka = 0.5 * (Kp - np.swapaxes(Kp, 1, 2))
+    ks_w, kd_w = sym(congruence(L, Ks)), sym(congruence(L, Kd))
+    ka_w, ka_r = congruence(L, Ka), congruence(R, Ka)
+    ka_w = 0.5 * (ka_w - np.swapaxes(ka_w, 1, 2))
+    ka_r = 0.5 * (ka_r - np.swapaxes(ka_r, 1, 2))
+    alpha = np.linalg.eigvalsh(ks_w)[:, 0]
+    beta = np.linalg.eigvalsh(kd_w)[:, 0]
+    gamma, gamma_d = _skew_norm(ka_w), _skew_norm(ka_r)
+    fig = _errors(n, alpha, beta, gamma, gamma_d, _cond_factor(L, None), _cond_factor(R, None),
+                  _one_norm(M), _one_norm(Kd), _one_norm(Ks), _one_norm(Ka),
+                  fro(ks_w), fro(kd_w), fro(ka_w), fro(ka_r))
+    fig.update(ok_M=okM, ok_Kd=okD)
+    return fig, (ks_w + ka_w if abscissa else None), (kd_w if abscissa else None)
+
+
+def _abscissa(kp_w: np.ndarray, kd_w: np.ndarray, n: int, N: int) -> np.ndarray:
+    """Largest real part of the eigenvalues of ``[[0, I], [-Kp~, -Kd~]]`` per item."""
+    F = np.zeros((N, 2 * n, 2 * n))
+    F[:, :n, n:] = np.eye(n)
+    F[:, n:, :n] = -np.broadcast_to(kp_w, (N, n, n))
+    F[:, n:, n:] = -np.broadcast_to(kd_w, (N, n, n))
+    with np.errstate(all="ignore"):
+        return np.max(np.linalg.eigvals(F).real, axis=1)
+
+
+# ----------------------------------------------------------------------------- verdicts
+def _verdicts(a, da, b, db, g, dg, gd, dgd, rtol: float) -> dict[str, dict[str, np.ndarray]]:
+    """``criteria._certificate`` for every item, as arrays (same operations, same order)."""
+    inf = np.inf
+    applicable = a > 0.0
+    sa = np.sqrt(a)
+    # shapiro: gamma / (beta sqrt(alpha))
+    den_lo = np.where((b > db) & (a > da), (b - db) * np.sqrt(a - da), 0.0)
+    den_hi = (b + db) * np.sqrt(a + da)
+    hi_s = np.where(den_lo > 0, (g + dg) / den_lo, inf)
+    ratio_s = g / (b * sa)
+    lo_s = np.where(den_hi > 0, np.maximum(g - dg, 0.0) / den_hi, 0.0)
+    # damping_weighted: gamma_d / sqrt(alpha)
+    den_lo_d = np.where(a > da, np.sqrt(a - da), 0.0)
+    hi_d = np.where(den_lo_d > 0, (gd + dgd) / den_lo_d, inf)
+    hi_d = np.minimum(hi_d, hi_s)
+    hi_d = np.where(b <= db, inf, hi_d)
+    ratio_d = gd / sa
+    lo_d = np.maximum(gd - dgd, 0.0) / np.sqrt(a + da)
+    out = {}
+    for method, ratio, lo, hi, margin in (
+            ("shapiro", ratio_s, lo_s, hi_s, b * sa - g),
+            ("damping_weighted", ratio_d, lo_d, hi_d, sa - gd)):
+        finite_hi = np.isfinite(hi)
+        pos = (ratio > 0) & finite_hi
+        band = np.where(pos, np.maximum(np.maximum(rtol, hi / ratio - 1.0), 1.0 - lo / ratio),
+                        np.where(finite_hi, rtol, inf))
+        certified = hi * (1.0 + rtol) < 1.0
+        refuted = lo * (1.0 - rtol) > 1.0
+        out[method] = {
+            "ratio": np.where(applicable, ratio, inf),
+            "margin": np.where(applicable, margin, -inf),
+            "certified": applicable & certified,
+            "applicable": applicable,
+            "inconclusive": np.where(applicable, ~certified & ~refuted, a + da > 0.0),
+            "admissible_scale": np.where(applicable, np.where(ratio == 0.0, inf, 1.0 / ratio),
+                                         0.0),
+            "tolerance": np.where(applicable, band, rtol),
+        }
+    return out
+
+
+_FIELDS = ("ratio", "margin", "certified", "inconclusive", "applicable", "tolerance",
+           "admissible_scale")
+
+
+def _assemble(fig: dict[str, np.ndarray], status: np.ndarray, n: int, rtol: float,
+              method: str) -> BatchCertificates:
+    bad = status != STATUS_OK
+    for k in fig:
+        fig[k][bad] = np.nan
+    N = len(status)
+    blocks = []
+    with np.errstate(all="ignore"):
+        for a in range(0, N, _BLOCK) if N else [0]:  # in blocks: cache-friendly
+            f = {k: v[a:a + _BLOCK] for k, v in fig.items()}
+            blocks.append(_verdicts(f["alpha"], f["err_alpha"], f["beta"], f["err_beta"],
+                                    f["gamma"], f["err_gamma"], f["gamma_d"], f["err_gamma_d"],
+                                    rtol))
+    per = {m: {k: np.concatenate([blk[m][k] for blk in blocks]) for k in _FIELDS}
+           for m in METHODS}
+    sh, dw = per["shapiro"], per["damping_weighted"]
+    # best_of: min over (shapiro, damping_weighted) of (not certified, ratio); ties to shapiro
+    pick = (dw["certified"] & ~sh["certified"]) | (
+        (dw["certified"] == sh["certified"]) & (dw["ratio"] < sh["ratio"]))
+    per["best"] = {k: np.where(pick, dw[k], sh[k]) for k in _FIELDS}
+    best = np.where(pick, "damping_weighted", "shapiro")
+    best[bad] = ""
+    for m in BATCH_METHODS:
+        d = per[m]
+        for k in ("ratio", "margin", "tolerance", "admissible_scale"):
+            d[k] = np.asarray(d[k], dtype=np.float64)
+            d[k][bad] = np.nan
+        for k in ("certified", "inconclusive", "applicable"):
+            d[k] = np.asarray(d[k], dtype=bool)
+            d[k][bad] = False
+    arrays = [best, status, *fig.values(), *(v for d in per.values() for v in d.values())]
+    for arr in arrays:
+        arr.setflags(write=False)
+    return BatchCertificates(
+        method=method, rtol=rtol, n=n,
+        **{k: fig[k] for k in ("alpha", "beta", "gamma", "gamma_d", "err_alpha", "err_beta",
+                               "err_gamma", "err_gamma_d")},
+        **{k: {m: per[m][k] for m in BATCH_METHODS} for k in _FIELDS},
+        best=best, status=status,
+    )
+
+
+def stack_systems(systems: Sequence[Any]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(M, Kd, Kp)`` stacks of a sequence of dense :class:`~asymdesign.system.System` s."""
+    from .system import as_dense
+
+    if not systems:
+        raise ModelError("systems: need at least one system to stack")
+    return tuple(np.stack([as_dense(getattr(s, k)) for s in systems])  # type: ignore[return-value]
+                 for k in ("M", "Kd", "Kp"))

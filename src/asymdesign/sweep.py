@@ -1,0 +1,661 @@
+"""Batched parameter sweeps: certificates (and the exact abscissa) on a Cartesian grid.
+
+:func:`sweep` evaluates a parametric model on every point of a grid, in chunks of
+``chunk_size`` points, each chunk certified at once by :func:`asymdesign.batch.certify_batch`
+(no Python loop over points). Chunks run locally or as tasks on a Dask cluster
+(``client=``); the assembled arrays are bit-identical either way.
+
+Models
+------
+* :class:`asymdesign.symbolic.ParametricSystem` — evaluated by its ``lambdify()`` functions;
+  parameters declared ``positive``/``nonnegative`` are checked against the grid (the symbolic
+  simplifications assumed them).
+* :class:`asymdesign.design.AffineFamily` — fixed ``M``, ``Kd``,
+  ``Kp(x) = K0 + sum_i x_i K_i`` (the operations of ``AffineFamily.Kp``), names from the family.
+* any callable ``f(**arrays) -> (M, Kd, Kp)`` with ``parameters=`` names: it receives one 1-D
+  array per parameter (the values at the chunk's points) and returns stacks ``(k, n, n)`` or
+  shared ``(n, n)`` matrices.
+
+Points where ``M`` or ``Kd`` is not positive definite, where the model returns NaN or infinite
+entries, or whose figures overflow do not stop the sweep: they get the verdict ``"invalid"``,
+NaN figures, and are counted in ``SweepResult.n_invalid``. A non-symmetric ``M`` or ``Kd`` is a
+model error and raises :class:`~asymdesign.errors.ModelError` naming the grid point.
+
+Study files (``asymdesign sweep STUDY``): a derivation study (:mod:`asymdesign.symbolic.study`)
+with an optional ``[sweep]`` table, parsed by :func:`load_sweep_study`::
+
+    [sweep]
+    s = { start = 0, stop = 4, num = 401 }   # np.linspace(start, stop, num)
+    d = [0.5, 1, 2]                          # explicit values (numbers or expression strings)
+    c = 0.3                                  # a single value
+    exact = true                             # also the spectral abscissa
+    method = "best"                          # best | shapiro | damping_weighted
+
+Keys that name a declared parameter are grid axes (so a parameter called ``exact`` or
+``method`` shadows the option); axis order is the table's order.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import numbers
+import os
+import sys
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .batch import BATCH_METHODS, VERDICTS, ItemError, evaluate
+from .criteria import DEFAULT_RTOL
+from .errors import ModelError
+
+__all__ = ["SweepResult", "SweepStudy", "load_sweep_study", "sweep"]
+
+#: Default number of grid points certified per chunk (one ``certify_batch`` call or Dask task).
+DEFAULT_CHUNK_SIZE = 65536
+_SWEEP_OPTIONS = {"exact", "method"}
+_TOP = {"name", "description", "parameters", "system", "derive", "sweep"}
+_DISTRIBUTED_HINT = "install asymdesign[distributed] (pip install 'asymdesign[distributed]')"
+
+
+# ---------------------------------------------------------------------------------------------
+# result
+# ---------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class SweepResult:
+    """Certificates on a Cartesian parameter grid (arrays of shape :attr:`shape`).
+
+    Attributes
+    ----------
+    parameters : tuple of str
+        Parameter names, in grid order (axis ``k`` of every array is ``parameters[k]``).
+    axes : tuple of ndarray
+        The grid values of each parameter.
+    shape : tuple of int
+        ``tuple(len(a) for a in axes)``.
+    method : str
+        The method requested from :func:`sweep`.
+    n : int
+        Degrees of freedom of the model.
+    alpha, beta, gamma, gamma_d : ndarray
+        The certificate figures (DESIGN.md 2); NaN at invalid points.
+    ratio, margin, certified, verdict : dict of str -> ndarray
+        Keyed by method: every method and ``"best"`` when ``method == "best"``, else only the
+        requested one. ``verdict`` holds the words of ``Certificate.verdict`` or ``"invalid"``.
+    abscissa : ndarray or None
+        Spectral abscissa per point with ``exact=True`` (mass-whitened first-order matrix,
+        as ``exact.spectral_abscissa(method="whitened")``); NaN at invalid points.
+    n_invalid : int
+        Number of invalid points (``M`` or ``Kd`` not positive definite, non-finite entries,
+        figures out of float range).
+    """
+
+    parameters: tuple[str, ...]
+    axes: tuple[np.ndarray, ...]
+    shape: tuple[int, ...]
+    method: str
+    n: int
+    alpha: np.ndarray
+    beta: np.ndarray
+    gamma: np.ndarray
+    gamma_d: np.ndarray
+    ratio: dict[str, np.ndarray]
+    margin: dict[str, np.ndarray]
+    certified: dict[str, np.ndarray]
+    verdict: dict[str, np.ndarray]
+    abscissa: np.ndarray | None
+    n_invalid: int
+
+    @property
+    def methods(self) -> tuple[str, ...]:
+        """Keys of the per-method dictionaries."""
+        return tuple(self.ratio)
+
+    @property
+    def size(self) -> int:
+        """Number of grid points."""
+        return int(np.prod(self.shape, dtype=np.int64))
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain-Python values (nested lists of the grid shape; see ``io.dumps_json``)."""
+        return {
+            "parameters": list(self.parameters),
+            "axes": [a.tolist() for a in self.axes],
+            "shape": list(self.shape),
+            "method": self.method,
+            "n": self.n,
+            **{k: getattr(self, k).tolist() for k in ("alpha", "beta", "gamma", "gamma_d")},
+            **{k: {m: v.tolist() for m, v in getattr(self, k).items()}
+               for k in ("ratio", "margin", "certified", "verdict")},
+            "abscissa": None if self.abscissa is None else self.abscissa.tolist(),
+            "n_invalid": self.n_invalid,
+        }
+
+    def columns(self) -> list[str]:
+        """CSV header: parameters, ``alpha, beta, gamma, gamma_d``, then per method
+        ``ratio_<m>, margin_<m>, verdict_<m>``, and ``abscissa`` with ``exact=True``."""
+        cols = [*self.parameters, "alpha", "beta", "gamma", "gamma_d"]
+        for m in self.methods:
+            cols += [f"ratio_{m}", f"margin_{m}", f"verdict_{m}"]
+        if self.abscissa is not None:
+            cols.append("abscissa")
+        return cols
+
+    def rows(self) -> list[dict[str, Any]]:
+        """One flat dict per grid point (C order: the last parameter varies fastest), with the
+        keys of :meth:`columns`; floats are Python floats, verdicts strings."""
+        cols = self._flat_columns()
+        names = list(cols)
+        return [dict(zip(names, values, strict=True))
+                for values in zip(*cols.values(), strict=True)]
+
+    def to_csv(self, path: str | os.PathLike[str]) -> None:
+        """Write :meth:`rows` as CSV (header :meth:`columns`; floats as ``repr``, so they read
+        back exactly with ``float()``, including ``nan`` and ``inf``)."""
+        cols = self._flat_columns()
+        with open(path, "w", encoding="utf-8", newline="") as fh:
+            writer = csv.writer(fh)
+            writer.writerow(list(cols))
+            text = [c if name.startswith("verdict_") else [repr(float(v)) for v in c]
+                    for name, c in cols.items()]
+            writer.writerows(zip(*text, strict=True))
+
+    def boundary(self, method: str | None = None) -> list[tuple[float, float]]:
+        """Brackets ``(lo, hi)`` of neighbouring grid values where the verdict flips (1-D sweeps).
+
+        ``method`` (default :attr:`method`) selects ``certified[method]``; ``"exact"`` uses
+        ``abscissa < 0`` (needs ``exact=True``). Invalid points are skipped: a bracket joins
+        the nearest valid neighbours. A flip is bracketed, never located more precisely.
+        """
+        if len(self.shape) != 1:
+            raise ModelError(f"boundary() is for 1-D sweeps (this one has {len(self.shape)} "
+                             "parameters)")
+        m = self.method if method is None else method
+        if m == "exact":
+            if self.abscissa is None:
+                raise ModelError("boundary('exact') needs a sweep with exact=True")
+            flag = self.abscissa < 0
+        elif m in self.certified:
+            flag = self.certified[m]
+        else:
+            raise ModelError(f"method: {m!r} is not in this sweep (have: "
+                             f"{', '.join((*self.methods, 'exact'))})")
+        valid = np.flatnonzero(self.verdict[self.methods[0]] != "invalid")
+        x, f = self.axes[0][valid], flag[valid]
+        flips = np.flatnonzero(f[1:] != f[:-1])
+        return [(float(x[k]), float(x[k + 1])) for k in flips]
+
+    def _flat_columns(self) -> dict[str, list[Any]]:
+        grids = np.meshgrid(*self.axes, indexing="ij") if self.axes else []
+        cols: dict[str, list[Any]] = {
+            name: g.ravel().tolist() for name, g in zip(self.parameters, grids, strict=True)}
+        for k in ("alpha", "beta", "gamma", "gamma_d"):
+            cols[k] = getattr(self, k).ravel().tolist()
+        for m in self.methods:
+            cols[f"ratio_{m}"] = self.ratio[m].ravel().tolist()
+            cols[f"margin_{m}"] = self.margin[m].ravel().tolist()
+            cols[f"verdict_{m}"] = self.verdict[m].ravel().tolist()
+        if self.abscissa is not None:
+            cols["abscissa"] = self.abscissa.ravel().tolist()
+        return cols
+
+
+# ---------------------------------------------------------------------------------------------
+# models
+# ---------------------------------------------------------------------------------------------
+class _ParametricModel:
+    """A ``ParametricSystem`` evaluated by its ``lambdify()`` functions.
+
+    Pickles as its SymPy matrices and symbols (not the compiled functions, which do not pickle);
+    the receiving process rebuilds the ``ParametricSystem`` and lambdifies it once (a Dask
+    worker keeps the scattered object, so once per worker).
+    """
+
+    def __init__(self, psys: Any):
+        self.psys = psys
+        self.names = tuple(p.name for p in psys.params)
+
+    def __getstate__(self) -> dict[str, Any]:
+        p = self.psys
+        return {"M": p.M, "Kd": p.Kd, "Kp": p.Kp, "params": tuple(p.params), "name": p.name}
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        from .symbolic.parametric import ParametricSystem
+
+        self.__init__(ParametricSystem(state["M"], state["Kd"], state["Kp"], state["params"],
+                                       name=state["name"]))
+
+    def check(self, axes: dict[str, np.ndarray]) -> None:
+        for p in self.psys.params:
+            values = axes[p.name]
+            if p.is_positive and np.any(values <= 0):
+                bad = float(values[np.argmax(values <= 0)])
+                raise ModelError(f"grid: parameter {p.name} is declared positive, but its axis "
+                                 f"has the value {bad:g}")
+            if p.is_nonnegative and np.any(values < 0):
+                bad = float(values[np.argmax(values < 0)])
+                raise ModelError(f"grid: parameter {p.name} is declared nonnegative, but its "
+                                 f"axis has the value {bad:g}")
+
+    def __call__(self, values: dict[str, np.ndarray]):
+        f = self.psys.lambdify()
+        args = [values[name] for name in self.names]
+        with np.errstate(all="ignore"):  # NaN/inf entries become invalid points
+            return f.M(*args), f.Kd(*args), f.Kp(*args)
+
+
+class _AffineModel:
+    """An ``AffineFamily``: ``M``, ``Kd`` shared, ``Kp = K0 + sum_i x_i K_i``."""
+
+    def __init__(self, family: Any):
+        self.family = family
+        self.names = tuple(family.names)
+
+    def check(self, axes: dict[str, np.ndarray]) -> None:
+        return None
+
+    def __call__(self, values: dict[str, np.ndarray]):
+        fam = self.family
+        K0 = np.asarray(fam.K0)
+        k = len(values[self.names[0]])
+        acc = np.zeros((k, *K0.shape))
+        for name, Ki in zip(self.names, fam.K, strict=True):  # AffineFamily.Kp's order
+            acc = acc + values[name][:, None, None] * np.asarray(Ki)
+        return np.asarray(fam.M), np.asarray(fam.Kd), K0 + acc
+
+
+class _CallableModel:
+    """A callable ``f(**arrays) -> (M, Kd, Kp)``."""
+
+    def __init__(self, func: Callable[..., Any], names: tuple[str, ...]):
+        self.func = func
+        self.names = names
+
+    def check(self, axes: dict[str, np.ndarray]) -> None:
+        return None
+
+    def __call__(self, values: dict[str, np.ndarray]):
+        with np.errstate(all="ignore"):
+            out = self.func(**values)
+        if not isinstance(out, (tuple, list)) or len(out) != 3:
+            raise ModelError("model: a callable model must return (M, Kd, Kp) "
+                             f"(got {type(out).__name__})")
+        return out
+
+
+def _adapt(model: Any, parameters: Sequence[str] | None):
+    if callable(getattr(model, "lambdify", None)) and hasattr(model, "params"):
+        adapter: Any = _ParametricModel(model)
+    elif all(hasattr(model, k) for k in ("K0", "K", "names", "M", "Kd")):
+        adapter = _AffineModel(model)
+    elif callable(model):
+        if parameters is None:
+            raise ModelError("parameters: a callable model needs parameters=[names] (the "
+                             "keyword arguments it takes)")
+        names = tuple(parameters)
+        for nm in names:
+            if not isinstance(nm, str) or not nm.isidentifier():
+                raise ModelError(f"parameters: {nm!r} is not an identifier")
+        if len(set(names)) != len(names):
+            raise ModelError("parameters: a name is given twice")
+        return _CallableModel(model, names)
+    else:
+        raise ModelError(f"model: expected a ParametricSystem, an AffineFamily or a callable "
+                         f"(got {type(model).__name__})")
+    if parameters is not None and set(parameters) != set(adapter.names):
+        raise ModelError(f"parameters: {list(parameters)} differ from the model's own "
+                         f"({', '.join(adapter.names)}); omit parameters= for this model")
+    return adapter
+
+
+# ---------------------------------------------------------------------------------------------
+# grid
+# ---------------------------------------------------------------------------------------------
+def _axes(grid: Any, names: tuple[str, ...]) -> dict[str, np.ndarray]:
+    """Validated grid axes in the grid's order."""
+    if isinstance(grid, Mapping):
+        items: Iterable[tuple[Any, Any]] = grid.items()
+    else:
+        try:
+            items = [(k, v) for k, v in grid]
+        except (TypeError, ValueError):
+            raise ModelError("grid: must be a mapping parameter name -> 1-D values") from None
+    axes: dict[str, np.ndarray] = {}
+    for name, values in items:
+        if name not in names:
+            raise ModelError(f"grid: unknown parameter {name!r} (the model's parameters: "
+                             f"{', '.join(names) or 'none'})")
+        if name in axes:
+            raise ModelError(f"grid: parameter {name} is given twice")
+        try:
+            arr = np.asarray(values)
+        except (TypeError, ValueError) as exc:
+            raise ModelError(f"grid: axis {name} is not a numeric array ({exc})") from None
+        if arr.dtype.kind not in "iuf":
+            raise ModelError(f"grid: axis {name} must hold real numbers (got dtype {arr.dtype})")
+        arr = np.atleast_1d(arr.astype(np.float64))
+        if arr.ndim != 1:
+            raise ModelError(f"grid: axis {name} must be 1-D (got shape {arr.shape})")
+        if arr.size == 0:
+            raise ModelError(f"grid: axis {name} is empty")
+        if not np.all(np.isfinite(arr)):
+            k = int(np.argmax(~np.isfinite(arr)))
+            raise ModelError(f"grid: axis {name} has a NaN or infinite value (at position {k})")
+        arr.setflags(write=False)
+        axes[name] = arr
+    missing = [nm for nm in names if nm not in axes]
+    if missing:
+        raise ModelError(f"grid: no values for parameter(s) {', '.join(missing)}")
+    if not axes:
+        raise ModelError("grid: the model has no parameters to sweep")
+    return axes
+
+
+# ---------------------------------------------------------------------------------------------
+# chunks
+# ---------------------------------------------------------------------------------------------
+def _run_chunk(model: Any, names: tuple[str, ...], axes: tuple[np.ndarray, ...],
+               start: int, stop: int, rtol: float, exact: bool) -> dict[str, Any]:
+    """Certify grid points ``start..stop-1`` (C order); compact arrays (verdicts as codes)."""
+    shape = tuple(len(a) for a in axes)
+    idx = np.unravel_index(np.arange(start, stop), shape)
+    values = {nm: ax[i] for nm, ax, i in zip(names, axes, idx, strict=True)}
+    k = stop - start
+    try:
+        M, Kd, Kp = model(values)
+        res, absc = evaluate(M, Kd, Kp, rtol=rtol, invalid="mark", abscissa=exact, size=k)
+    except ItemError as exc:
+        where = ""
+        if exc.index is not None and 0 <= exc.index < k:
+            where = " at grid point " + ", ".join(
+                f"{nm}={values[nm][exc.index]:g}" for nm in names)
+        raise ModelError(f"model{where}: {exc.detail}") from None
+    out: dict[str, Any] = {"n": res.n, "status": res.status}
+    for key in ("alpha", "beta", "gamma", "gamma_d"):
+        out[key] = getattr(res, key)
+    for m in BATCH_METHODS:
+        out[f"ratio_{m}"] = res.ratio[m]
+        out[f"margin_{m}"] = res.margin[m]
+        out[f"code_{m}"] = res.verdict_codes(m)
+    out["abscissa"] = absc
+    return out
+
+
+def _chunks(total: int, chunk_size: int) -> list[tuple[int, int]]:
+    return [(a, min(a + chunk_size, total)) for a in range(0, total, chunk_size)]
+
+
+def _progress(show: bool | None, n_chunks: int, total: int):
+    if show is None:
+        try:
+            show = n_chunks > 1 and sys.stderr.isatty()
+        except (AttributeError, ValueError):
+            show = False
+    if not show:
+        return None
+    from tqdm import tqdm
+
+    return tqdm(total=total, unit="pt", unit_scale=True, desc="sweep", file=sys.stderr)
+
+
+def _run_local(model, names, axes, chunks, rtol, exact, bar) -> list[dict[str, Any]]:
+    out = []
+    for a, b in chunks:
+        out.append(_run_chunk(model, names, axes, a, b, rtol, exact))
+        if bar is not None:
+            bar.update(b - a)
+    return out
+
+
+def _run_dask(client: Any, model, names, axes, chunks, rtol, exact, bar) -> list[dict[str, Any]]:
+    try:
+        from distributed import as_completed
+    except ImportError:  # pragma: no cover - dask is an optional extra
+        raise ImportError(f"sweep(client=...) needs dask.distributed: {_DISTRIBUTED_HINT}"
+                          ) from None
+    own = isinstance(client, str)
+    if own:
+        try:
+            from distributed import Client
+        except ImportError:  # pragma: no cover
+            raise ImportError(f"sweep(client=...) needs dask.distributed: {_DISTRIBUTED_HINT}"
+                              ) from None
+        client = Client(client)
+    futures = []
+    try:
+        model_f = client.scatter(model, broadcast=True, hash=False)
+        futures = [client.submit(_run_chunk, model_f, names, axes, a, b, rtol, exact,
+                                 pure=False) for a, b in chunks]
+        order = {f.key: i for i, f in enumerate(futures)}
+        out: list[Any] = [None] * len(futures)
+        for fut in as_completed(futures):
+            i = order[fut.key]
+            out[i] = fut.result()
+            if bar is not None:
+                bar.update(chunks[i][1] - chunks[i][0])
+        return out
+    finally:
+        if futures:
+            client.cancel(futures)
+        if own:
+            client.close()
+
+
+# ---------------------------------------------------------------------------------------------
+# sweep
+# ---------------------------------------------------------------------------------------------
+def sweep(model: Any, grid: Mapping[str, Any], *, method: str = "best", exact: bool = False,
+          rtol: float = DEFAULT_RTOL, chunk_size: int = DEFAULT_CHUNK_SIZE,
+          client: Any = None, progress: bool | None = None,
+          parameters: Sequence[str] | None = None) -> SweepResult:
+    """Certify a parametric model on every point of a Cartesian grid.
+
+    Parameters
+    ----------
+    model : ParametricSystem, AffineFamily or callable
+        See the module docstring; a callable ``f(**arrays) -> (M, Kd, Kp)`` needs
+        ``parameters``.
+    grid : mapping str -> 1-D array_like
+        Values of every parameter of the model, each exactly once; the grid is their Cartesian
+        product in the mapping's order (the last parameter varies fastest in :meth:`rows`).
+    method : {"best", "shapiro", "damping_weighted"}
+        ``"best"`` reports every method and the best one; otherwise only that method.
+    exact : bool
+        Also compute the spectral abscissa at every point (batched ``np.linalg.eigvals`` of the
+        mass-whitened first-order matrix ``[[0, I], [-Kp~, -Kd~]]``).
+    rtol : float
+        Minimum relative half-width of the inconclusive band (as ``certify``).
+    chunk_size : int
+        Grid points per ``certify_batch`` call (and per Dask task).
+    client : dask.distributed.Client or str, optional
+        Run the chunks as tasks on this client, or on a scheduler address
+        (``"tcp://host:port"``: a client is connected and closed afterwards). The model is
+        shipped once per worker (not lambdified closures) and compiled there; results are
+        gathered in order, so the arrays equal the local run's bit for bit.
+    progress : bool, optional
+        Show a ``tqdm`` progress bar on stderr; ``None``: when there is more than one chunk and
+        stderr is a terminal.
+    parameters : sequence of str, optional
+        Parameter names of a callable model.
+
+    Returns
+    -------
+    SweepResult
+
+    Raises
+    ------
+    ModelError
+        Bad grid (unknown or missing parameter, empty or non-finite axis, values outside a
+        parameter's declared sign), bad options, or a model that returns wrong shapes or a
+        non-symmetric ``M``/``Kd`` (naming the grid point). Invalid points do not raise.
+    ImportError
+        ``client`` given but ``dask.distributed`` is not installed.
+    """
+    if method not in BATCH_METHODS:
+        raise ModelError(f"method: unknown method {method!r}; choose one of "
+                         f"{', '.join(BATCH_METHODS)}")
+    if not isinstance(exact, (bool, np.bool_)):
+        raise ModelError(f"exact: must be True or False (got {exact!r})")
+    if not (isinstance(rtol, numbers.Real) and math.isfinite(rtol) and rtol >= 0):
+        raise ModelError(f"rtol: must be a finite non-negative number (got {rtol!r})")
+    if isinstance(chunk_size, bool) or not isinstance(chunk_size, numbers.Integral) \
+            or chunk_size < 1:
+        raise ModelError(f"chunk_size: must be a positive integer (got {chunk_size!r})")
+    adapter = _adapt(model, parameters)
+    axes_by_name = _axes(grid, adapter.names)
+    adapter.check(axes_by_name)
+    names = tuple(axes_by_name)
+    axes = tuple(axes_by_name.values())
+    shape = tuple(len(a) for a in axes)
+    total = int(np.prod(shape, dtype=np.int64))
+    chunks = _chunks(total, int(chunk_size))
+    bar = _progress(progress, len(chunks), total)
+    try:
+        if client is None:
+            parts = _run_local(adapter, names, axes, chunks, float(rtol), bool(exact), bar)
+        else:
+            parts = _run_dask(client, adapter, names, axes, chunks, float(rtol), bool(exact),
+                              bar)
+    finally:
+        if bar is not None:
+            bar.close()
+    return _assemble(parts, names, axes, shape, method, bool(exact))
+
+
+def _assemble(parts: list[dict[str, Any]], names: tuple[str, ...],
+              axes: tuple[np.ndarray, ...], shape: tuple[int, ...], method: str,
+              exact: bool) -> SweepResult:
+    def cat(key: str) -> np.ndarray:
+        arr = np.concatenate([p[key] for p in parts]).reshape(shape)
+        arr.setflags(write=False)
+        return arr
+
+    methods = BATCH_METHODS if method == "best" else (method,)
+    words = np.asarray(VERDICTS)
+    verdict = {}
+    certified = {}
+    for m in methods:
+        codes = cat(f"code_{m}")
+        verdict[m] = words[codes]
+        verdict[m].setflags(write=False)
+        certified[m] = codes == 0
+        certified[m].setflags(write=False)
+    status = cat("status")
+    return SweepResult(
+        parameters=names, axes=axes, shape=shape, method=method, n=int(parts[0]["n"]),
+        alpha=cat("alpha"), beta=cat("beta"), gamma=cat("gamma"), gamma_d=cat("gamma_d"),
+        ratio={m: cat(f"ratio_{m}") for m in methods},
+        margin={m: cat(f"margin_{m}") for m in methods},
+        certified=certified, verdict=verdict,
+        abscissa=cat("abscissa") if exact else None,
+        n_invalid=int(np.count_nonzero(status)),
+    )
+
+
+# ---------------------------------------------------------------------------------------------
+# study files
+# ---------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class SweepStudy:
+    """A parsed sweep study: a parametric system and the ``[sweep]`` table.
+
+    ``grid`` holds the axes the file gives (possibly not all parameters: the command line can
+    add or replace axes with ``--grid``).
+    """
+
+    name: str | None
+    description: str | None
+    system: Any  # ParametricSystem
+    grid: dict[str, np.ndarray] = field(default_factory=dict)
+    exact: bool = False
+    method: str = "best"
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"name": self.name, "description": self.description,
+                "parameters": [p.name for p in self.system.params],
+                "grid": {k: v.tolist() for k, v in self.grid.items()},
+                "exact": self.exact, "method": self.method}
+
+
+def load_sweep_study(path: str | os.PathLike[str]) -> SweepStudy:
+    """Parse a sweep study file (schema in the module docstring).
+
+    Raises
+    ------
+    ModelError
+        Prefixed with the file name, naming the key (``sweep.s.num``) and its line.
+    """
+    from .symbolic.study import load_study
+
+    return load_study(path, _build_study)
+
+
+def _build_study(loc: Any, data: dict[str, Any]) -> SweepStudy:
+    from .symbolic.study import check_keys, parse_header, table
+
+    symbols, psys = parse_header(loc, data, _TOP)
+    table(loc, data, "derive", False)  # allowed (for `asymdesign derive`), not used here
+    spec = table(loc, data, "sweep", False)
+    grid: dict[str, np.ndarray] = {}
+    exact, method = False, "best"
+    for key, value in spec.items():
+        if key in symbols:
+            grid[key] = _parse_axis(loc, key, value)
+        elif key == "exact":
+            if not isinstance(value, bool):
+                raise loc.error("sweep.exact", "must be true or false", "exact", "sweep")
+            exact = value
+        elif key == "method":
+            if value not in BATCH_METHODS:
+                raise loc.error("sweep.method", f"must be one of {', '.join(BATCH_METHODS)} "
+                                f"(got {value!r})", "method", "sweep")
+            method = value
+        else:
+            check_keys(loc, {key: value}, set(symbols) | _SWEEP_OPTIONS, "sweep", "sweep")
+    return SweepStudy(data.get("name"), data.get("description"), psys, grid, exact, method)
+
+
+def _parse_axis(loc: Any, key: str, value: Any) -> np.ndarray:
+    where = f"sweep.{key}"
+
+    def number(v: Any, at: str) -> float:
+        from .symbolic.study import parse_entry
+
+        expr = parse_entry(loc, v, {}, at, key, "sweep")
+        try:
+            x = float(expr)
+        except (TypeError, ValueError):
+            raise loc.error(at, f"must be a real number (got {expr})", key, "sweep") from None
+        if not math.isfinite(x):
+            raise loc.error(at, "must be finite", key, "sweep")
+        return x
+
+    if isinstance(value, dict):
+        for k in value:  # inline table: the line is the axis key's
+            if k not in ("start", "stop", "num"):
+                raise loc.error(f"{where}.{k}", "unknown key (allowed: num, start, stop)", key,
+                                "sweep")
+        missing = [k for k in ("start", "stop", "num") if k not in value]
+        if missing:
+            raise loc.error(where, f"missing {', '.join(missing)} (an axis is "
+                            "{ start = ..., stop = ..., num = ... })", key, "sweep")
+        num = value["num"]
+        if isinstance(num, bool) or not isinstance(num, int) or num < 1:
+            raise loc.error(f"{where}.num", f"must be a positive integer (got {num!r})", key,
+                            "sweep")
+        axis = np.linspace(number(value["start"], f"{where}.start"),
+                           number(value["stop"], f"{where}.stop"), num)
+    elif isinstance(value, list):
+        if not value:
+            raise loc.error(where, "is an empty list of values", key, "sweep")
+        axis = np.array([number(v, f"{where}[{i}]") for i, v in enumerate(value)])
+    elif isinstance(value, (int, float, str)) and not isinstance(value, bool):
+        axis = np.array([number(value, where)])
+    else:
+        raise loc.error(where, "must be { start = ..., stop = ..., num = ... }, a list of "
+                        f"values or a number (got {type(value).__name__})", key, "sweep")
+    axis.setflags(write=False)
+    return axis
