@@ -8,6 +8,8 @@ real square matrix with symmetric part ``Ks = (Kp + Kp^T)/2`` and skew part
 
 from __future__ import annotations
 
+import math
+import warnings
 from collections.abc import Mapping
 from typing import Any
 
@@ -27,6 +29,8 @@ __all__ = ["SYMMETRY_RTOL", "System", "as_dense", "congruence_solve"]
 SYMMETRY_RTOL = 1e-10
 
 _SPARSE_DENSE_PD_LIMIT = 2000  # sparse matrices up to this size are checked by dense Cholesky
+_STATE_SPACE_WARN = 1000  # System.to_state_space warns when densifying a larger sparse system
+_STATE_SPACE_SPARSE_LIMIT = 5000  # ... and refuses above this n
 
 
 def _as_matrix(name: str, value: Any) -> np.ndarray | sp.csr_matrix:
@@ -314,6 +318,173 @@ class System:
         if not self._sparse:
             return self
         return System(as_dense(self._M), as_dense(self._Kd), as_dense(self._Kp), name=self.name)
+
+    # ------------------------------------------------------------------ first-order form
+    def to_state_space(self, *, output: str = "A", whiten: bool = False) -> Any:
+        """The first-order (state-space) form of ``M p'' + Kd p' + Kp p = f``.
+
+        Parameters
+        ----------
+        output : {"A", "control"}
+            ``"A"``: the state matrix as an ndarray of shape ``(2n, 2n)``. ``"control"``: a
+            ``control.StateSpace(A, B, C, D)`` of python-control with the force ``f`` as input
+            (``n`` inputs) and the positions as output (``n`` outputs).
+        whiten : bool
+            ``False``: state ``x = (p, p')`` and::
+
+                A = [[0, I], [-M^{-1} Kp, -M^{-1} Kd]],  B = [[0], [M^{-1}]],  C = [I, 0],  D = 0.
+
+            ``True``: mass-whitened state ``x = (q, q')`` with ``q = L^T p``, ``M = L L^T``::
+
+                A = [[0, I], [-Kp~, -Kd~]],  B = [[0], [L^{-1}]],  C = [L^{-T}, 0],  D = 0,
+
+            ``X~ = L^{-1} X L^{-T}`` (similar to the unwhitened ``A`` through
+            ``diag(L^T, L^T)``, with the same transfer function from ``f`` to ``p``; better
+            scaled when the masses span decades).
+
+        Returns
+        -------
+        numpy.ndarray or control.StateSpace
+
+        Raises
+        ------
+        ModelError
+            For an unknown ``output``, or a sparse system with ``n > 5000``
+            (``A`` would be a dense ``2n x 2n`` matrix of at least 800 MB).
+        ImportError
+            For ``output="control"`` without python-control installed.
+
+        Notes
+        -----
+        Sign convention: ``x' = A x + B f``, so ``Kp`` and ``Kd`` enter ``A`` with a minus sign;
+        ``Kp`` is used as given (``Ks + Ka``), no symmetrization. ``M^{-1} X`` is computed by
+        Cholesky solves (``scipy.linalg.cho_solve``), never by an explicit inverse. The
+        eigenvalues of ``A`` are the roots of ``det(lambda^2 M + lambda Kd + Kp) = 0``, i.e.
+        :func:`asymdesign.exact.eigenvalues` of this system (``A = B^{-1} A_pencil`` with the
+        pencil of DESIGN.md 3). Sparse systems are densified; above ``n = 1000`` with a
+        ``RuntimeWarning`` (32 MB or more). :meth:`from_first_order` is the inverse.
+        """
+        if output not in ("A", "control"):
+            raise ModelError(f"output must be 'A' or 'control' (got {output!r})")
+        n = self._n
+        if self._sparse:
+            if n > _STATE_SPACE_SPARSE_LIMIT:
+                raise ModelError(
+                    f"to_state_space: the sparse system has n = {n} > "
+                    f"{_STATE_SPACE_SPARSE_LIMIT} degrees of freedom; the dense first-order "
+                    f"matrix would have {2 * n} x {2 * n} entries. Use the sparse matrices "
+                    "directly (e.g. scipy.sparse.bmat) instead")
+            if n > _STATE_SPACE_WARN:
+                warnings.warn(f"to_state_space densifies a sparse system with n = {n} "
+                              f"(a {2 * n} x {2 * n} dense matrix)", RuntimeWarning,
+                              stacklevel=2)
+        L = self.chol_M
+        Kp, Kd = as_dense(self._Kp), as_dense(self._Kd)
+        eye, zero = np.eye(n), np.zeros((n, n))
+        if whiten:
+            X, Y = congruence_solve(L, Kp), congruence_solve(L, Kd)
+        else:
+            X = la.cho_solve((L, True), Kp, check_finite=False)
+            Y = la.cho_solve((L, True), Kd, check_finite=False)
+        A = np.block([[zero, eye], [-X, -Y]])
+        if output == "A":
+            return A
+        try:
+            import control
+        except ImportError as exc:
+            raise ImportError("System.to_state_space(output='control') needs python-control "
+                              "(pip install control); output='A' returns the plain matrix"
+                              ) from exc
+        if whiten:
+            B_low = _solve_lower(L, eye)                          # L^{-1}
+            C_pos = np.ascontiguousarray(B_low.T)                 # L^{-T}
+        else:
+            B_low = la.cho_solve((L, True), eye, check_finite=False)  # M^{-1}
+            C_pos = eye
+        B = np.vstack([zero, B_low])
+        C = np.hstack([C_pos, zero])
+        return control.StateSpace(A, B, C, np.zeros((n, n)))
+
+    @classmethod
+    def from_first_order(cls, A: Any, *, M: Any = None, name: str | None = None,
+                         rtol: float = 1e-12) -> System:
+        """The second-order system behind a first-order matrix ``A = [[0, I], [X, Y]]``.
+
+        Parameters
+        ----------
+        A : array_like of shape (2n, 2n), or an object with an ``.A`` attribute
+            The state matrix of ``x' = A x`` with state ``x = (p, p')``, e.g. a
+            ``control.StateSpace`` (its ``B``, ``C``, ``D`` are ignored).
+        M : array_like, optional
+            Mass matrix (symmetric positive definite); default the identity.
+        name : str, optional
+        rtol : float
+            Tolerance of the structure check: every entry of the top-left block must satisfy
+            ``|A_11| <= rtol * s`` and of the top-right block ``|A_12 - I| <= rtol * s``, with
+            ``s = max(1, max |A|)``.
+
+        Returns
+        -------
+        System
+            ``M``, ``Kd = -M Y`` and ``Kp = -M X``, so that ``M p'' + Kd p' + Kp p = 0``
+            is ``p'' = X p + Y p'``. With ``M`` given it inverts
+            ``to_state_space(output="A")`` up to rounding.
+
+        Raises
+        ------
+        ModelError
+            When ``A`` is not square of even size, when the top blocks are not ``0`` and ``I``
+            (the message names the block and the worst entry), when ``M`` has the wrong shape or
+            is not SPD, or when ``Kd = -M Y`` is not symmetric positive definite: a first-order
+            model whose velocity block is not ``-M^{-1} Kd`` with ``Kd`` SPD (gyroscopic terms,
+            negative damping, or the wrong ``M``) does not fit ``M p'' + Kd p' + Kp p = 0``.
+        """
+        if not (math.isfinite(rtol) and rtol >= 0.0):
+            raise ModelError(f"rtol must be finite and >= 0 (got {rtol})")
+        if not sp.issparse(A) and not isinstance(A, np.ndarray) and hasattr(A, "A"):
+            A = A.A  # control.StateSpace and similar
+        A = as_dense(_as_matrix("A", A))
+        m = A.shape[0]
+        if A.shape[1] != m or m % 2 or m == 0:
+            raise ModelError(f"A must be square with an even number of rows, shape (2n, 2n) "
+                             f"(got shape {A.shape})")
+        n = m // 2
+        tol = rtol * max(1.0, float(np.max(np.abs(A))))
+        for block, target, what in ((A[:n, :n], np.zeros((n, n)), "zero"),
+                                    (A[:n, n:], np.eye(n), "the identity")):
+            dev = np.abs(block - target)
+            worst = float(np.max(dev))
+            if worst > tol:
+                i, j = (int(k) for k in np.unravel_index(int(np.argmax(dev)), dev.shape))
+                where = "top-left block A[:n, :n]" if what == "zero" else \
+                    "top-right block A[:n, n:]"
+                raise ModelError(
+                    f"A does not have the second-order structure [[0, I], [X, Y]] with n = {n}: "
+                    f"the {where} should be {what}, but entry ({i}, {j}) deviates by "
+                    f"{worst:.3g} > tolerance {tol:.3g} (the state must be x = (p, p'))")
+        if M is None:
+            M_d = np.eye(n)
+        else:
+            M_d = as_dense(_as_matrix("M", M))
+            if M_d.shape != (n, n):
+                raise ModelError(f"M has shape {M_d.shape}, but A of shape {A.shape} "
+                                 f"implies n = {n}")
+            M_d = _symmetrize("M", M_d, SYMMETRY_RTOL)  # M's own errors first, naming M
+            _cholesky_lower("M", M_d)
+        X, Y = A[n:, :n], A[n:, n:]
+        Kd, Kp = -(M_d @ Y), -(M_d @ X)
+        try:
+            return cls(M_d, Kd, Kp, name=name)
+        except ModelError as exc:
+            if not str(exc).startswith("Kd"):
+                raise
+            hint = ("" if M is not None else " If A came from a system with a non-identity "
+                    "mass matrix, pass it as M.")
+            raise ModelError(
+                f"Kd = -M Y (from the velocity block Y = A[n:, n:]) must be symmetric positive "
+                f"definite, but {exc}. A first-order model whose velocity block is not "
+                f"-M^{{-1}} Kd with Kd symmetric positive definite does not fit "
+                f"M p'' + Kd p' + Kp p = 0.{hint}") from None
 
     # ------------------------------------------------------------------ reporting
     def to_dict(self) -> dict[str, Any]:
