@@ -277,3 +277,25 @@ def test_sweep_html_of_the_real_sweep_result():
         assert cells[k + 1] == str(int(ref.certified[m].sum()))
     assert cells[cells.index("best") + 1] == str(int(ref.certified["damping_weighted"].sum()))
     assert cells[cells.index("exactly stable points") + 1] == str(int((ref.abscissa < 0).sum()))
+
+
+def test_repr_html_hooks_use_the_html_module():
+    """Certificate, SweepResult and DesignResult render in notebooks through asymdesign.html."""
+    import numpy as np
+
+    import asymdesign as ad
+    from asymdesign import html as H
+    from asymdesign.examples import two_dof
+
+    cert = ad.certify(two_dof(0.2))
+    assert cert._repr_html_() == H.certificate_html(cert)
+    import sympy as sp
+
+    from asymdesign.symbolic import ParametricSystem
+
+    s = sp.Symbol("s")
+    model = ParametricSystem([[1, 0], [0, 2]], [[0.4, 0.1], [0.1, 0.3]],
+                             [[3, s - 0.5], [-s - 0.5, 2]], [s])
+    result = ad.sweep(model, {"s": np.linspace(0, 2, 5)})
+    assert result._repr_html_() == H.sweep_html(result)
+    assert "<table" in result._repr_html_()

@@ -353,6 +353,12 @@ class Certificate:
         """Plain-Python fields (floats may be ``inf``; see ``asymdesign.io.dumps_json``)."""
         return asdict(self)
 
+    def _repr_html_(self) -> str:
+        """HTML table for notebooks (:func:`asymdesign.html.certificate_html`)."""
+        from .html import certificate_html
+
+        return certificate_html(self)
+
     @property
     def verdict(self) -> str:
         """``"certified"``, ``"not certified"``, ``"inconclusive"`` or ``"not applicable"``."""
@@ -370,7 +376,10 @@ def _shapiro_interval(inv: Invariants) -> tuple[float, float, float]:
     den_lo = (b - db) * math.sqrt(a - da) if b > db and a > da else 0.0
     den_hi = (b + db) * math.sqrt(a + da)
     hi = (g + dg) / den_lo if den_lo > 0 else math.inf
-    return g / (b * math.sqrt(a)), max(g - dg, 0.0) / den_hi, hi
+    den = b * math.sqrt(a)
+    if den == 0.0 or den_hi == 0.0:  # beta or alpha underflows: no ratio, no proof
+        return math.inf, math.inf if g > 0 else 0.0, math.inf
+    return g / den, max(g - dg, 0.0) / den_hi, hi
 
 
 def _damping_weighted_interval(inv: Invariants) -> tuple[float, float, float]:

@@ -601,6 +601,7 @@ def rightmost_eigenvalues(M: Any, Kd: Any, Kp: Any, *, k: int = 6,
            else _default_shifts(M, Ks, num_shifts))
     kk = max(1, min(k, 2 * n - 2))
     found: list[complex] = []
+    vectors: list[np.ndarray] = []
     if 2 * n <= _DENSE_ESTIMATE_LIMIT // 4:  # tiny: ARPACK needs k < 2n - 1
         import scipy.linalg as la
 
@@ -615,43 +616,48 @@ def rightmost_eigenvalues(M: Any, Kd: Any, Kp: Any, *, k: int = 6,
         op = spla.LinearOperator((2 * n, 2 * n), matvec=lambda x, lu=lu: lu.solve(B @ x),
                                  dtype=complex)
         try:
-            nu = spla.eigs(op, k=kk, which="LM", tol=tol, return_eigenvectors=False)
+            nu, Z = spla.eigs(op, k=kk, which="LM", tol=tol, maxiter=50,
+                              ncv=min(2 * n - 1, max(2 * kk + 1, 24)),
+                              v0=_start(2 * n).astype(complex))
         except spla.ArpackNoConvergence as exc:
-            nu = exc.eigenvalues
-        nu = nu[np.abs(nu) > 0]
-        found.extend((s + 1.0 / nu).tolist())
+            nu, Z = exc.eigenvalues, exc.eigenvectors
+        keep = np.abs(nu) > 0
+        found.extend((s + 1.0 / nu[keep]).tolist())
+        vectors.extend(Z[:n, keep].T)  # position parts
     lam = np.array(found, dtype=complex)
-    lam = np.concatenate([lam, lam.conj()]) if lam.size else lam
-    lam = _distinct(lam)
-    lam = lam[np.argsort(-lam.real)]
-    res = _residuals(M, Kd, Kp, lam)
+    res = (_residuals(M, Kd, Kp, lam, vectors) if vectors
+           else np.zeros(lam.size))
+    lam, res = _distinct(np.concatenate([lam, lam.conj()]), np.concatenate([res, res]))
     note = ("estimate by shift-invert Arnoldi near the given shifts: eigenvalues far from every "
             "shift can be missed; not a certificate")
     return SparseSpectrumEstimate(lam, float(lam.real.max()) if lam.size else math.nan,
                                   sig, res, note)
 
 
-def _distinct(lam: np.ndarray, rtol: float = 1e-9) -> np.ndarray:
+def _distinct(lam: np.ndarray, res: np.ndarray,
+              rtol: float = 1e-9) -> tuple[np.ndarray, np.ndarray]:
+    """Distinct eigenvalues (sorted by decreasing real part) with their best residuals."""
     out: list[complex] = []
-    for z in lam[np.argsort(-lam.real)]:
-        if not any(abs(z - y) <= rtol * max(1.0, abs(z)) for y in out):
+    best: list[float] = []
+    for i in np.argsort(-lam.real, kind="stable"):
+        z = lam[i]
+        for j, y in enumerate(out):
+            if abs(z - y) <= rtol * max(1.0, abs(z)):
+                best[j] = min(best[j], float(res[i]))
+                break
+        else:
             out.append(complex(z))
-    return np.array(out, dtype=complex)
+            best.append(float(res[i]))
+    return np.array(out, dtype=complex), np.array(best)
 
 
-def _residuals(M, Kd, Kp, lam: np.ndarray) -> np.ndarray:
-    """Smallest relative residual of ``Q(lambda) = lambda^2 M + lambda Kd + Kp`` per lambda."""
-    out = np.empty(lam.size)
+def _residuals(M, Kd, Kp, lam: np.ndarray, vectors: list[np.ndarray]) -> np.ndarray:
+    """Relative residuals ``||Q(lambda) v|| / ((|lambda|^2 ||M|| + |lambda| ||Kd|| + ||Kp||)
+    ||v||)`` of ``Q(lambda) = lambda^2 M + lambda Kd + Kp`` at the Arnoldi vectors."""
     norms = [float(abs(X).sum(axis=0).max()) for X in (M, Kd, Kp)]
-    for i, z in enumerate(lam):
-        Q = sp.csc_matrix(z * z * M + z * Kd + Kp, dtype=complex)
-        try:
-            lu = spla.splu(Q)
-            x = lu.solve(np.ones(Q.shape[0], dtype=complex))
-            v = x / np.linalg.norm(x)
-            r = float(np.linalg.norm(Q @ v))
-        except RuntimeError:
-            r = 0.0
-        scale = abs(z) ** 2 * norms[0] + abs(z) * norms[1] + norms[2]
-        out[i] = r / scale if scale else r
+    out = np.empty(lam.size)
+    for i, (z, v) in enumerate(zip(lam, vectors, strict=True)):
+        r = z * z * (M @ v) + z * (Kd @ v) + Kp @ v
+        scale = (abs(z) ** 2 * norms[0] + abs(z) * norms[1] + norms[2]) * np.linalg.norm(v)
+        out[i] = float(np.linalg.norm(r) / scale) if scale else 0.0
     return out

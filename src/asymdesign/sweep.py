@@ -119,6 +119,12 @@ class SweepResult:
         """Number of grid points."""
         return int(np.prod(self.shape, dtype=np.int64))
 
+    def _repr_html_(self) -> str:
+        """HTML summary for notebooks (:func:`asymdesign.html.sweep_html`)."""
+        from .html import sweep_html
+
+        return sweep_html(self)
+
     def to_dict(self) -> dict[str, Any]:
         """Plain-Python values (nested lists of the grid shape; see ``io.dumps_json``)."""
         return {

@@ -122,6 +122,12 @@ class DesignResult:
             return None
         return self.objective / self.exact.objective
 
+    def _repr_html_(self) -> str:
+        """HTML table for notebooks (:func:`asymdesign.html.design_result_html`)."""
+        from ..html import design_result_html
+
+        return design_result_html(self)
+
     def to_dict(self) -> dict[str, Any]:
         def arr(a):
             return None if a is None else np.asarray(a).tolist()
