@@ -282,3 +282,13 @@ def test_rightmost_eigenvalues_with_given_shifts_and_tiny_systems():
     system = ad.examples.two_dof(1.0)
     est = rightmost_eigenvalues(system, shifts=[0.5j])
     assert est.abscissa == pytest.approx(ad.spectral_abscissa(system), abs=1e-10)
+
+
+def test_decay_rate_on_a_sparse_system_matches_dense():
+    sparse_rate = ad.decay_rate(friction_chain(300), "damping_weighted", n_grid=4, xtol=1e-3)
+    dense_rate = ad.decay_rate(friction_chain(300, sparse=False), "damping_weighted", n_grid=4,
+                               xtol=1e-3)
+    assert sparse_rate.certified and dense_rate.certified
+    assert sparse_rate.sigma == pytest.approx(dense_rate.sigma, rel=2e-3)
+    # the certified rate bounds the exact abscissa
+    assert ad.spectral_abscissa(friction_chain(300).dense()) <= -sparse_rate.sigma

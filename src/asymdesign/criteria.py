@@ -562,8 +562,8 @@ def decay_rate(system: System, method: str = "best", *, rtol: float = DEFAULT_RT
         return DecayRate(method, math.nan, False, math.nan, (math.nan, 0.0), None)
     inv = invariants(system)
     sigma_max = 0.5 * (inv.beta - inv.err_beta)  # Kd - 2 sigma M > 0 beyond rounding
-    dense = system.dense()
-    norms = [_one_norm(np.asarray(X)) for X in (dense.M, dense.Kd, dense.Kp)]
+    norms = [float(abs(X).sum(axis=0).max()) if sp.issparse(X) else _one_norm(np.asarray(X))
+             for X in (system.M, system.Kd, system.Kp)]  # sparse systems stay sparse
 
     def cert_at(s: float) -> Certificate | None:
         # forming the shifted matrices rounds (with cancellation): their error is input error
