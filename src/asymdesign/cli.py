@@ -34,6 +34,11 @@ Subcommands
     scheduler; print a summary, write all points as CSV or print one JSON object. ``--grid``
     adds or replaces axes of the file's grid. Exit status 0 on success (whatever the
     verdicts), 2 for invalid input.
+``asymdesign study FILE [-o OUTDIR] [--quiet]``
+    Run a study file end to end (:mod:`asymdesign.study`: parameters with ranges, parametric
+    matrices and ``[[analysis]]`` entries — certify, sweep, derive, design, grasp, loci) and
+    write ``OUTDIR/`` with ``results.json``, CSV tables, PNG and SVG charts, the LaTeX
+    derivation and a ``report.md`` linking them. Exit status 0 on success, 2 for invalid input.
 ``asymdesign demo``
     Print the built-in demonstration.
 
@@ -55,6 +60,7 @@ from .criteria import METHODS, Certificate
 from .errors import ModelError
 from .exact import Comparison, compare
 from .io import dumps_json, load_system
+from .study import add_study_parser, run_study_command
 
 __all__ = [
     "EXIT_BROKEN_PIPE",
@@ -215,6 +221,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="print the built-in demonstration",
         description="Print the built-in demonstration of the certificates on example systems.",
     )
+    add_study_parser(sub)
     return parser
 
 
@@ -723,7 +730,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         code = exc.code
         return code if isinstance(code, int) else (0 if code is None else EXIT_INVALID)
     command = {"certify": _certify, "derive": _derive, "design": _design,
-               "grasp": _grasp, "sweep": _sweep, "demo": _demo}[args.command]
+               "grasp": _grasp, "sweep": _sweep, "study": run_study_command,
+               "demo": _demo}[args.command]
     try:
         code = command(args)
         sys.stdout.flush()
