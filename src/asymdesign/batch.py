@@ -139,7 +139,9 @@ class BatchCertificates:
         Keyed by ``"shapiro"``, ``"damping_weighted"`` and ``"best"``; arrays of shape (N,) with
         the meaning of the :class:`~asymdesign.criteria.Certificate` fields. Invalid items have
         NaN figures and are neither certified, applicable nor inconclusive.
-    best : ndarray of str, shape (N,)
+    best_code : ndarray of int8, shape (N,)
+        Winning method of "best" per item (0 shapiro, 1 damping_weighted, -1 invalid); the
+        property ``best`` gives the names.
         The winning method per item, as ``criteria.best_of``: certified first, then the smallest
         ratio, ties to ``"shapiro"`` (``""`` for invalid items).
     status : ndarray of int8, shape (N,)
@@ -165,11 +167,18 @@ class BatchCertificates:
     applicable: dict[str, np.ndarray]
     tolerance: dict[str, np.ndarray]
     admissible_scale: dict[str, np.ndarray]
-    best: np.ndarray
+    best_code: np.ndarray
     status: np.ndarray
 
     def __len__(self) -> int:
         return int(self.alpha.shape[0])
+
+    @property
+    def best(self) -> np.ndarray:
+        """Per-item winning method of ``"best"`` (``""`` for invalid items), from the compact
+        int8 :attr:`best_code` (0 shapiro, 1 damping_weighted, -1 invalid): the strings are
+        built only when asked for, which keeps :func:`certify_batch` fast on 10^6 items."""
+        return np.asarray(["shapiro", "damping_weighted", ""])[self.best_code]
 
     @property
     def valid(self) -> np.ndarray:
@@ -830,8 +839,8 @@ def _assemble(fig: dict[str, np.ndarray], status: np.ndarray, n: int, rtol: floa
     pick = (dw["certified"] & ~sh["certified"]) | (
         (dw["certified"] == sh["certified"]) & (dw["ratio"] < sh["ratio"]))
     per["best"] = {k: np.where(pick, dw[k], sh[k]) for k in _FIELDS}
-    best = np.where(pick, "damping_weighted", "shapiro")
-    best[bad] = ""
+    best = pick.astype(np.int8)
+    best[bad] = -1
     for m in BATCH_METHODS:
         d = per[m]
         for k in ("ratio", "margin", "tolerance", "admissible_scale"):
@@ -848,7 +857,7 @@ def _assemble(fig: dict[str, np.ndarray], status: np.ndarray, n: int, rtol: floa
         **{k: fig[k] for k in ("alpha", "beta", "gamma", "gamma_d", "err_alpha", "err_beta",
                                "err_gamma", "err_gamma_d")},
         **{k: {m: per[m][k] for m in BATCH_METHODS} for k in _FIELDS},
-        best=best, status=status,
+        best_code=best, status=status,
     )
 
 
