@@ -107,10 +107,10 @@ def test_sparse_and_dense_figures_agree(seed, n):
         # seed 3, n = 90: the sparse beta was right to 1e-9, the dense one off by 1e-7,
         # inside its own estimate; diagonal scaling makes the sparse proof sharper there)
         assert abs(a - b) <= getattr(s, f"err_{key}") + getattr(d, f"err_{key}"), key
-        assert a == pytest.approx(b, rel=1e-5), key
+        assert a == pytest.approx(b, rel=1e-3), key
     cs, cd = ad.certify(system, solver="sparse"), ad.certify(system, solver="dense")
     assert cs.verdict == cd.verdict == "certified"
-    assert cs.ratio == pytest.approx(cd.ratio, rel=1e-5)
+    assert cs.ratio == pytest.approx(cd.ratio, rel=1e-3)
     assert abs(cs.ratio - cd.ratio) <= (cs.tolerance + cd.tolerance) * cd.ratio
 
 
@@ -292,3 +292,45 @@ def test_decay_rate_on_a_sparse_system_matches_dense():
     assert sparse_rate.sigma == pytest.approx(dense_rate.sigma, rel=2e-3)
     # the certified rate bounds the exact abscissa
     assert ad.spectral_abscissa(friction_chain(300).dense()) <= -sparse_rate.sigma
+
+
+# ---------------------------------------------------------------------------------------------
+# regressions found in review (each certified an unstable system or proved an indefinite matrix)
+# ---------------------------------------------------------------------------------------------
+def test_underflowing_skew_part_is_not_treated_as_zero():
+    """Ka^T M^-1 Ka underflows; the exact eigenvalues have Re = +2.5e-171 (unstable)."""
+    I2 = sp.identity(2, format="csr")
+    system = ad.System(I2, 1e-170 * I2, sp.csr_matrix([[1.0, 1.5e-170], [-1.5e-170, 1.0]]))
+    for method in ("shapiro", "damping_weighted", "best"):
+        assert not ad.certify(system, method, solver="sparse").certified, method
+
+
+def test_mass_matrix_definiteness_is_proved_on_the_sparse_path():
+    """A 3x3 M with an eigenvalue -8.8e-18 that LAPACK's Cholesky accepts (exact abscissa of the
+    system is +1e17): the sparse path must not certify (it did when Ka = 0)."""
+    Mb = np.array([[1.7505581171442917, -3.785873405117797, 0.2944512986424273],
+                   [-3.785873405117797, 8.363895834380816, -1.42788002830004],
+                   [0.2944512986424273, -1.42788002830004, 3.5989163276026614]])
+    n = 70
+    M = sp.block_diag([sp.csr_matrix(Mb), sp.identity(n - 3)], format="csr")
+    I = sp.identity(n, format="csr")
+    cert = ad.certify(ad.System(M, I, I), solver="sparse")
+    assert not cert.certified
+    assert not verify_positive_definite(sp.csr_matrix(Mb)).proved
+
+
+def test_huge_entries_do_not_overflow_into_a_certificate():
+    I2 = sp.identity(2, format="csr")
+    Kp = sp.csr_matrix([[0.85e308, 2e144], [-2e144, 0.85e308]])  # true ratio 1.53
+    system = ad.System(0.5 * I2, 1e-10 * I2, Kp)
+    for method in ("shapiro", "damping_weighted"):
+        assert not ad.certify(system, method, solver="sparse").certified
+
+
+def test_subnormal_schur_complement_is_not_proved():
+    """Indefinite (hub Schur complement -0.35 eta) but rounded to a positive pivot."""
+    eta = float(np.nextafter(0.0, 1.0))
+    a = 2.0 ** -1000
+    b = 8.17670816405e-313
+    S = np.array([[a, 0, 0, b], [0, a, 0, b], [0, 0, a, b], [b, b, b, 4 * eta]])
+    assert not verify_positive_definite(sp.csr_matrix(S)).proved

@@ -69,6 +69,7 @@ SPARSE_AUTO_MAX_DENSITY = 0.05
 #: Safety factor on the LAPACK-style error estimates.
 SAFETY = 8.0
 _EPS = float(np.finfo(np.float64).eps)
+_TINY = float(np.finfo(np.float64).tiny)  # absolute floor of the sparse intervals
 
 
 # ---------------------------------------------------------------------------------------------
@@ -284,18 +285,24 @@ def _sparse_invariants(system: System, input_error: InputError | None) -> Invari
         if not (math.isfinite(lo) and math.isfinite(hi)):
             return value, math.inf
         lo, hi = min(lo, hi), max(lo, hi)
-        mid = 0.5 * (lo + hi)
-        return mid, 0.5 * (hi - lo) + 4.0 * _EPS * max(abs(lo), abs(hi))
+        mid = lo + 0.5 * (hi - lo)  # no overflow of lo + hi
+        err = 0.5 * (hi - lo) + 4.0 * _EPS * max(abs(lo), abs(hi)) + _TINY
+        if not all(math.isfinite(x) for x in (mid, err, mid - err, mid + err)):
+            return value, math.inf
+        return mid, err
 
-    if f.alpha <= 0.0:  # not applicable: an estimate of a non-positive figure
+    if math.isnan(f.alpha):  # M not proved positive definite: nothing is proved
+        alpha, err_alpha = 0.0, math.inf
+    elif f.alpha <= 0.0:  # not applicable: an estimate of a non-positive figure
         alpha, err_alpha = f.alpha, 1e-6 * abs(f.alpha)
     else:
         alpha, err_alpha = interval(f.alpha, f.alpha_level, f.alpha_upper)
     beta, err_beta = interval(f.beta, f.beta_level, f.beta_upper)
-    gamma, err_gamma = ((0.0, 0.0) if f.gamma == 0.0
-                        else interval(f.gamma, f.gamma_lower, f.gamma_level))
-    gamma_d, err_gamma_d = ((0.0, 0.0) if f.gamma_d == 0.0
-                            else interval(f.gamma_d, f.gamma_d_lower, f.gamma_d_level))
+    # a structurally zero Ka has level 0 = lower 0 (err 0); an unproved level gives err inf
+    gamma, err_gamma = interval(f.gamma, f.gamma_lower, f.gamma_level)
+    gamma_d, err_gamma_d = interval(f.gamma_d, f.gamma_d_lower, f.gamma_d_level)
+    if math.isnan(beta):
+        beta, err_beta = 0.0, math.inf
     return Invariants(alpha=alpha, beta=beta, gamma=gamma, gamma_d=gamma_d, err_alpha=err_alpha,
                       err_beta=err_beta, err_gamma=err_gamma, err_gamma_d=err_gamma_d)
 

@@ -172,3 +172,33 @@ def run_demo(stream: TextIO) -> None:
         else:
             w(f"   exact: no sign change of the spectral abscissa on the grid "
               f"({'stable' if ex_b.stable_at_lo else 'unstable'} throughout)\n")
+    _demo_scale(w)
+
+
+def _demo_scale(w) -> None:
+    """The sparse path on a friction chain and a batched sweep of the 2-DOF family."""
+    import time
+
+    from .batch import certify_batch
+
+    n_nodes = 10_000
+    system = friction_chain(n_nodes)
+    t0 = time.perf_counter()
+    cert = certify(system)
+    dt = time.perf_counter() - t0
+    w(f"\n== friction_chain: banded chain with friction coupling, n = {system.n} (sparse)\n")
+    w(f"   certify ({cert.method}): {cert.verdict}, ratio {cert.ratio:.6g}, band "
+      f"{cert.tolerance:.1g}, in {dt:.2f} s on the sparse path (proved levels)\n")
+    t = np.linspace(0.0, 4.0, 100_001)
+    Ka = np.zeros((t.size, 2, 2))
+    Ka[:, 0, 1], Ka[:, 1, 0] = t, -t
+    Kp = np.array([[3.0, -0.5], [-0.5, 2.0]]) + Ka
+    t0 = time.perf_counter()
+    res = certify_batch(_TWO_DOF_M, _TWO_DOF_KD, Kp)
+    dt = time.perf_counter() - t0
+    w(f"\n== batched: two_dof(t) at {t.size} values of t in [0, 4] with certify_batch\n")
+    for m in METHODS:
+        ok = res.certified[m]
+        top = f"{t[ok].max():.6g}" if ok.any() else "none"
+        w(f"   {m:<20} certified at {int(ok.sum())} points, largest t = {top}\n")
+    w(f"   {t.size} systems in {dt:.3f} s\n")

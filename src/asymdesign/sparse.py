@@ -56,6 +56,8 @@ __all__ = [
 ]
 
 _U = float(np.finfo(np.float64).eps) / 2.0  # unit roundoff
+#: Entries, pivots and shifts must lie in this range for the rounding bound (no under/overflow).
+_SAFE_MIN, _SAFE_MAX = 2.0 ** -960, 2.0 ** 960
 #: Relative gaps tried, in turn, between a Lanczos estimate and the level that is proved.
 LEVEL_GAPS = (1e-10, 1e-8, 1e-6, 1e-4, 1e-2)
 #: Below this size the estimates use dense symmetric eigensolvers (ARPACK needs k < n).
@@ -134,6 +136,11 @@ def verify_positive_definite(S: sp.spmatrix, *, formation: np.ndarray | None = N
     dg = S.diagonal()
     if not np.all(dg > 0.0) or not np.all(np.isfinite(dg)):
         return PDProof(False, 0.0, math.inf, "a diagonal entry is not positive")
+    mags = np.abs(S.data[S.data != 0.0])
+    if mags.size and (mags.min() < _SAFE_MIN or mags.max() > _SAFE_MAX):
+        # Higham's bound assumes no underflow or overflow: refuse rather than guess
+        return PDProof(False, 0.0, math.inf, "entries outside the range where the rounding "
+                       "bound holds (|x| in [2^-960, 2^960])")
     s = 1.0 / np.sqrt(dg)
     w0 = int(np.max(np.diff(S.indptr))) if n else 1
     taus = [tau] if tau is not None else [16.0 * _gamma(w0 + 1) * (w0 + 1)]
@@ -149,6 +156,9 @@ def verify_positive_definite(S: sp.spmatrix, *, formation: np.ndarray | None = N
         if not np.all(u > 0.0):
             return PDProof(False, t, math.inf,
                            f"non-positive pivot {float(np.min(u)):.3g} in LDL^T")
+        if np.min(u) < _SAFE_MIN or np.max(u) > _SAFE_MAX:
+            return PDProof(False, t, math.inf, "a pivot is outside the range where the "
+                           "rounding bound holds")
         bound = _residual_bound(lu, B, s, dg, t, formation, extra)
         if bound < t:
             return PDProof(True, t, bound, "all pivots positive and the rounding bound "
@@ -169,9 +179,13 @@ def _residual_bound(lu, B: sp.csc_matrix, s: np.ndarray, dg: np.ndarray, tau: fl
     sp_[lu.perm_r] = s  # scaling in the permuted ordering
     D = sp.diags(U.diagonal())
     W = U - D @ L.T.tocsr()
-    w = int(np.max(np.diff(L.tocsc().indptr)))  # longest column of L: inner-product length
+    # inner products behind l_ij, u_ij run over a row or a column of L: take the longer
+    w = int(max(np.max(np.diff(L.tocsc().indptr)), np.max(np.diff(L.indptr))))
     absL, absU, absW = abs(L), abs(U), abs(W)
-    rows_z = sp_ * (absL @ (absW @ sp_)) + _gamma(w + 1) * sp_ * (absL @ (absU @ sp_))
+    absD = abs(D)
+    rows_z = (sp_ * (absL @ (absW @ sp_)) + _gamma(w + 1) * sp_ * (absL @ (absU @ sp_))
+              # forming W = U - D L^T rounds each d_k l_jk and the difference once more
+              + _gamma(2) * sp_ * (absL @ (absU @ sp_) + absL @ (absD @ (abs(L.T) @ sp_))))
     # forming B = S - tau Dg rounds once more per entry
     rows_b = _U * (_row_sums_scaled(B, s) + tau)
     total = np.max(rows_z) + np.max(rows_b)
@@ -311,9 +325,16 @@ def _skew_pencil_max(Ka: sp.spmatrix, B: sp.spmatrix, tol: float) -> float:
     fast to the top eigenvalue even when the spectrum's top is a dense cluster (long
     friction-coupled chains), where plain Lanczos needs thousands of restarts.
     """
-    n = Ka.shape[0]
     if Ka.nnz == 0:
         return 0.0
+    scale = float(abs(Ka).max())  # estimate on Ka / max|Ka| (no underflow of Ka^T B^-1 Ka)
+    if not (math.isfinite(scale) and scale > 0.0):
+        return math.nan
+    return scale * _skew_pencil_max_scaled(Ka / scale, B, tol)
+
+
+def _skew_pencil_max_scaled(Ka: sp.spmatrix, B: sp.spmatrix, tol: float) -> float:
+    n = Ka.shape[0]
     if n <= _DENSE_ESTIMATE_LIMIT:
         import scipy.linalg as la
 
@@ -413,6 +434,11 @@ def sparse_figures(M: sp.spmatrix, Kd: sp.spmatrix, Ks: sp.spmatrix, Ka: sp.spma
     e_ks, e_kd, e_ka = ((input_error.Ks, input_error.Kd, input_error.Ka) if input_error
                         else (0.0, 0.0, 0.0))
     notes: list[str] = []
+    m_proof = verify_positive_definite(M)  # Courant-Fischer and both theorems need M > 0
+    if not m_proof.proved:
+        nan = math.nan
+        return SparseFigures(nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan,
+                             (f"M: positive definiteness not proved ({m_proof.reason})",))
     beta = _smallest(Kd, M, tol)
     alpha = _smallest(Ks, M, tol) if _is_pd(Ks) else _indefinite_alpha(Ks, M, tol)
     gamma = _skew_pencil_max(Ka, M, tol)
@@ -438,8 +464,11 @@ def sparse_figures(M: sp.spmatrix, Kd: sp.spmatrix, Ks: sp.spmatrix, Ka: sp.spma
         return value, proof.value, _rayleigh_bound(X, M, proof.value, +1, value)
 
     def upper(name: str, B: sp.spmatrix, value: float, extra: float) -> tuple[float, float]:
-        if Ka.nnz == 0:
+        if Ka.nnz == 0:  # structurally zero: exactly 0, nothing to prove
             return 0.0, 0.0
+        if not (math.isfinite(value) and value > 0.0):  # no estimate: no level
+            notes.append(f"{name}: no usable estimate ({value!r}); not proved")
+            return math.nan, 0.0
         diag_part, skew_part = _block_parts(B, Ka)
         proof = prove_level(lambda g: (_block(g, B, Ka), [(g, diag_part), (1.0, skew_part)]),
                             value, -1, extra=extra)
@@ -451,7 +480,9 @@ def sparse_figures(M: sp.spmatrix, Kd: sp.spmatrix, Ks: sp.spmatrix, Ka: sp.spma
     beta, beta_level, beta_upper = lower("beta", Kd, beta, e_kd)
     alpha, alpha_level, alpha_upper = lower("alpha", Ks, alpha, e_ks)
     gamma_level, gamma_lower = upper("gamma", M, gamma, e_ka)
-    gamma_d_level, gamma_d_lower = upper("gamma_d", Kd, gamma_d, e_ka + gamma_d * e_kd)
+    # the block's input error is e_ka + t e_kd at the level t <= gamma_d (1 + largest gap)
+    gamma_d_level, gamma_d_lower = upper("gamma_d", Kd, gamma_d,
+                                         e_ka + gamma_d * (1.0 + LEVEL_GAPS[-1]) * e_kd)
     return SparseFigures(alpha, beta, gamma, gamma_d, alpha_level, beta_level, gamma_level,
                          gamma_d_level, alpha_upper, beta_upper, gamma_lower, gamma_d_lower,
                          tuple(notes))
