@@ -32,8 +32,7 @@ import json
 import os
 import subprocess
 import sys
-import time
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -46,6 +45,7 @@ except ImportError:  # source checkout without installation
     sys.path.insert(0, str(ROOT / "src"))
     import asymdesign as ad
 
+from benchmarks.bench_certify import best_time as timed  # noqa: E402
 from benchmarks.bench_certify import machine_info, random_system, usual_tool  # noqa: E402
 
 SECTIONS = ("dense", "sparse", "batch", "dask")
@@ -54,16 +54,6 @@ SECTIONS = ("dense", "sparse", "batch", "dask")
 # ---------------------------------------------------------------------------------------------
 # helpers
 # ---------------------------------------------------------------------------------------------
-def timed(fn: Callable[[], object], repeat: int = 1) -> tuple[float, object]:
-    """Best wall time over ``repeat`` calls and the last result."""
-    best, out = float("inf"), None
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        out = fn()
-        best = min(best, time.perf_counter() - t0)
-    return best, out
-
-
 def table(title: str, rows: Sequence[dict[str, object]], columns: Sequence[str]) -> str:
     """A plain-text table of ``rows`` restricted to ``columns``."""
     def cell(v: object) -> str:
