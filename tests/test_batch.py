@@ -20,7 +20,8 @@ from asymdesign.batch import (
     STATUS_NONFINITE,
     stack_systems,
 )
-from asymdesign.criteria import METHODS, _certificate, best_of
+from asymdesign.criteria import METHODS, best_of
+from asymdesign.criteria import certificate_from_invariants as _certificate
 from asymdesign.io import dumps_json
 
 FIGURES = ("alpha", "beta", "gamma", "gamma_d")

@@ -49,8 +49,9 @@ can make the batch's bound up to ``n`` times weaker than the per-system one, nev
 Per-item input errors (``input_error=``) are charged by
 :func:`asymdesign.criteria.charge_input_error`.
 
-The verdict logic is ``criteria._certificate`` vectorized operation by operation (the same IEEE
-operations in the same order, on the same balanced figures), including ``damping_weighted``'s
+The verdict logic is the per-system one itself: each registered criterion's ``interval`` and
+:func:`asymdesign.criteria.decide` evaluated on arrays (the same IEEE operations in the same
+order, on the same balanced figures), including ``damping_weighted``'s
 ``hi = min(hi, shapiro hi)`` and ``hi = inf`` when ``beta <= err_beta``.
 """
 
@@ -65,23 +66,24 @@ from typing import Any
 import numpy as np
 
 from .criteria import (
-    _EPS,
+    BEST,
     DEFAULT_RTOL,
-    METHODS,
-    RATIO_ROUNDING,
-    SAFETY,
+    VERDICTS,
     Certificate,
+    CriterionNames,
     InputError,
     Invariants,
-    _certificate,
-    balance_exponent,
     best_of,
+    certificate_from_invariants,
     charge_input_error,
+    criteria,
+    decide,
     invariants,
 )
-from .errors import ModelError
+from .criteria.kernels import eigvalsh, frobenius_norm, one_norm, skew_norm
+from .criteria.rounding import EPS, figure_errors
+from .errors import ItemError, ModelError
 from .rigorous import (
-    UNDERFLOW_FLOOR,
     batched_cholesky,
     lambda_min_lower_bound,
     lambda_min_lower_bound_2x2,
@@ -91,11 +93,9 @@ from .system import SYMMETRY_RTOL, System
 
 __all__ = ["BATCH_METHODS", "VERDICTS", "BatchCertificates", "certify_batch", "stack_systems"]
 
-#: Keys of the per-method dictionaries of :class:`BatchCertificates`.
-BATCH_METHODS: tuple[str, ...] = (*METHODS, "best")
-#: Verdict words by code; the first four are those of ``Certificate.verdict``.
-VERDICTS: tuple[str, ...] = ("certified", "not certified", "inconclusive", "not applicable",
-                             "invalid")
+#: Keys of the per-method dictionaries of :class:`BatchCertificates`: the registered criteria
+#: and ``"best"`` (a live view of the registry).
+BATCH_METHODS = CriterionNames(with_best=True)
 
 #: Item status codes (``BatchCertificates.status``) and their explanations.
 STATUS_OK, STATUS_NONFINITE, STATUS_M, STATUS_KD, STATUS_RANGE = 0, 1, 2, 3, 4
@@ -109,20 +109,6 @@ STATUS_TEXT: dict[int, str] = {
 
 _BLOCK = 16384  # items per internal block (measured fastest: the temporaries stay in cache)
 _SOA_MAX_N = 12  # structure-of-arrays triangular solves up to this size, LAPACK solve above
-_SUBNORMAL = 2.0 ** -1074
-
-
-class ItemError(ModelError):
-    """A ModelError about item ``index`` of a stack (``None``: a shared matrix).
-
-    ``detail`` is the message without the item label (``"Kd is not positive definite ..."``),
-    for callers that name the item differently (a grid point).
-    """
-
-    def __init__(self, message: str, index: int | None, detail: str):
-        super().__init__(message)
-        self.index = index
-        self.detail = detail
 
 
 def _item_error(key: str, index: int, stacked: bool, reason: str) -> ItemError:
@@ -140,8 +126,8 @@ class BatchCertificates:
     Attributes
     ----------
     method : str
-        The method requested from :func:`certify_batch` (``"best"``, ``"shapiro"`` or
-        ``"damping_weighted"``); used by ``__getitem__`` and as the default of ``verdict``.
+        The method requested from :func:`certify_batch` (``"best"`` or a registered criterion);
+        used by ``__getitem__`` and as the default of ``verdict``.
     rtol : float
         Minimum relative half-width of the inconclusive band.
     n : int
@@ -152,17 +138,18 @@ class BatchCertificates:
     err_alpha, err_beta, err_gamma, err_gamma_d : ndarray, shape (N,)
         Absolute rounding-error estimates (model of ``criteria``, see the module docstring).
     ratio, margin, certified, inconclusive, applicable, tolerance, admissible_scale : dict
-        Keyed by ``"shapiro"``, ``"damping_weighted"`` and ``"best"``; arrays of shape (N,) with
+        Keyed by the criteria's names (:attr:`methods`) and ``"best"``; arrays of shape (N,) with
         the meaning of the :class:`~asymdesign.criteria.Certificate` fields. Invalid items have
         NaN figures and are neither certified, applicable nor inconclusive.
     best_code : ndarray of int8, shape (N,)
-        Winning method of "best" per item (0 shapiro, 1 damping_weighted, -1 invalid); the
-        property ``best`` gives the names.
-        The winning method per item, as ``criteria.best_of``: certified first, then the smallest
-        ratio, ties to ``"shapiro"`` (``""`` for invalid items).
+        Winning method of "best" per item, an index into :attr:`methods` (-1 invalid), as
+        ``criteria.best_of``: certified first, then the smallest ratio, ties to the earlier
+        criterion; the property ``best`` gives the names.
     status : ndarray of int8, shape (N,)
         0 for valid items; otherwise the reason code of :data:`STATUS_TEXT` (only with
         ``certify_batch(..., invalid="mark")``).
+    methods : tuple of str
+        The criteria evaluated, in registry order (the keys of the dictionaries but ``"best"``).
     """
 
     method: str
@@ -185,6 +172,7 @@ class BatchCertificates:
     admissible_scale: dict[str, np.ndarray]
     best_code: np.ndarray
     status: np.ndarray
+    methods: tuple[str, ...] = ()
 
     def __len__(self) -> int:
         return int(self.alpha.shape[0])
@@ -192,9 +180,9 @@ class BatchCertificates:
     @property
     def best(self) -> np.ndarray:
         """Per-item winning method of ``"best"`` (``""`` for invalid items), from the compact
-        int8 :attr:`best_code` (0 shapiro, 1 damping_weighted, -1 invalid): the strings are
+        int8 :attr:`best_code` (an index into :attr:`methods`, -1 invalid): the strings are
         built only when asked for, which keeps :func:`certify_batch` fast on 10^6 items."""
-        return np.asarray(["shapiro", "damping_weighted", ""])[self.best_code]
+        return np.asarray([*self.methods, ""])[self.best_code]
 
     @property
     def valid(self) -> np.ndarray:
@@ -225,13 +213,15 @@ class BatchCertificates:
     def __getitem__(self, i: int) -> Certificate:
         """The ordinary ``Certificate`` of item ``i`` for :attr:`method` (``"best"``: the winner).
 
-        Built by ``criteria._certificate`` from the item's figures, so reason strings and
-        verdicts are those of the per-system code. ``ModelError`` for an invalid item.
+        Built by :func:`~asymdesign.criteria.certificate_from_invariants` from the item's
+        figures, so reason strings and verdicts are those of the per-system code.
+        ``ModelError`` for an invalid item.
         """
         inv = self.invariants(i)
-        if self.method == "best":
-            return best_of({m: _certificate(inv, m, self.rtol) for m in METHODS})
-        return _certificate(inv, self.method, self.rtol)
+        if self.method == BEST:
+            return best_of({m: certificate_from_invariants(inv, m, self.rtol)
+                            for m in self.methods})
+        return certificate_from_invariants(inv, self.method, self.rtol)
 
     def to_dict(self) -> dict[str, Any]:
         """Plain-Python lists (floats may be NaN/inf; see ``asymdesign.io.dumps_json``)."""
@@ -242,16 +232,16 @@ class BatchCertificates:
         for key in ("ratio", "margin", "certified", "inconclusive", "applicable", "tolerance",
                     "admissible_scale"):
             out[key] = {m: v.tolist() for m, v in getattr(self, key).items()}
-        out["verdict"] = {m: self.verdict(m).tolist() for m in BATCH_METHODS}
+        out["verdict"] = {m: self.verdict(m).tolist() for m in (*self.methods, BEST)}
         out["best"] = self.best.tolist()
         out["status"] = self.status.tolist()
         return out
 
     def _method(self, method: str | None) -> str:
         m = self.method if method is None else method
-        if m not in BATCH_METHODS:
+        if m not in self.ratio:
             raise ModelError(f"method: unknown method {m!r}; choose one of "
-                             f"{', '.join(BATCH_METHODS)}")
+                             f"{', '.join(self.ratio)}")
         return m
 
     def _index(self, i: Any) -> int:
@@ -281,8 +271,9 @@ def certify_batch(M: Any, Kd: Any, Kp: Any, method: str = "best", *,
         item. ``M`` and ``Kd`` must be symmetric entrywise,
         ``|A_ij - A_ji| <= 1e-10 sqrt(|A_ii A_jj|)`` (the rule of ``System``; they are used
         symmetrized), and positive definite (Cholesky).
-    method : {"best", "shapiro", "damping_weighted"}
-        The method of ``result[i]`` and of ``result.verdict()``; all methods are computed.
+    method : str
+        ``"best"`` or a registered criterion (:data:`asymdesign.METHODS`): the method of
+        ``result[i]`` and of ``result.verdict()``; all criteria are computed.
     rtol : float
         Minimum relative half-width of the inconclusive band around ``ratio = 1``.
     invalid : {"raise", "mark"}
@@ -615,19 +606,6 @@ def _symmetrize(key: str, A: np.ndarray, stacked: bool, offset: int = 0
     return A, None
 
 
-def _err(n: int, cond_sq, a_norm, b_norm, value, c_norm, b_inv):
-    """``criteria._err`` on arrays: ``SAFETY n (eps (cond^2 (||A||/||B|| + |value|) + ||C||_F)
-    + 2^-1060 (||B^-1|| + 1))``."""
-    err = SAFETY * n * (_EPS * (cond_sq * (a_norm / b_norm + np.abs(value)) + c_norm)
-                        + UNDERFLOW_FLOOR * (b_inv + 1.0))
-    return np.where(np.isfinite(err), err, np.inf)  # inf * 0 (B not proved) is no bound
-
-
-def _one_norm(A: np.ndarray) -> np.ndarray:
-    """Per-item 1-norm (largest column sum) of a (B, n, n) stack."""
-    return np.abs(A).sum(axis=1).max(axis=1)
-
-
 # ----------------------------------------------------------------------------- n = 1, 2
 def _chol2(a00, a01, a11):
     """Explicit 2x2 Cholesky (LAPACK potf2's operations): ``l00, l10, l11`` and success."""
@@ -665,7 +643,7 @@ def _inverse_norm_2x2(a, b, c):
     """Proved ``||A^{-1}||_2`` bounds of ``[[a, b], [b, c]]`` (``inf`` where none)."""
     tau = lambda_min_lower_bound_2x2(a, b, c)
     with np.errstate(divide="ignore"):
-        return np.where(tau > 0, (1.0 / tau) * (1.0 + 2.0 * _EPS), np.inf)
+        return np.where(tau > 0, (1.0 / tau) * (1.0 + 2.0 * EPS), np.inf)
 
 
 def _out_of_range(x):
@@ -691,10 +669,10 @@ def _small(mats: dict[str, np.ndarray], n: int, abscissa: bool):
         l = np.sqrt(np.where(okM, m, 1.0))
         alpha, beta = p / l / l, d / l / l
         zero = np.zeros_like(alpha)
-        m_inv = np.where(okM, (1.0 / np.where(okM, m, 1.0)) * (1.0 + 2.0 * _EPS), np.inf)
-        d_inv = np.where(okD, (1.0 / np.where(okD, d, 1.0)) * (1.0 + 2.0 * _EPS), np.inf)
-        fig = _errors(n, alpha, beta, zero, zero, m_inv, d_inv, np.abs(m), np.abs(d), np.abs(p),
-                      zero, np.abs(alpha), np.abs(beta), zero, zero)
+        m_inv = np.where(okM, (1.0 / np.where(okM, m, 1.0)) * (1.0 + 2.0 * EPS), np.inf)
+        d_inv = np.where(okD, (1.0 / np.where(okD, d, 1.0)) * (1.0 + 2.0 * EPS), np.inf)
+        fig = figure_errors(n, alpha, beta, zero, zero, m_inv, d_inv, np.abs(m), np.abs(d),
+                            np.abs(p), zero, np.abs(alpha), np.abs(beta), zero, zero)
         fig.update(ok_M=okM, ok_Kd=okD)
         return fig, alpha[:, None, None], beta[:, None, None]
     l00, l10, l11, okM = _chol2(M[0, 0], M[1, 0], M[1, 1])
@@ -715,7 +693,8 @@ def _small(mats: dict[str, np.ndarray], n: int, abscissa: bool):
 
     root2 = math.sqrt(2.0)
     ka_norm = np.abs(ka)
-    fig = _errors(n, alpha, beta, gamma, gamma_d, _inverse_norm_2x2(M[0, 0], M[0, 1], M[1, 1]),
+    fig = figure_errors(n, alpha, beta, gamma, gamma_d,
+                        _inverse_norm_2x2(M[0, 0], M[0, 1], M[1, 1]),
                   _inverse_norm_2x2(Kd[0, 0], Kd[0, 1], Kd[1, 1]),
                   norm1(M[0, 0], M[0, 1], M[1, 0], M[1, 1]),
                   norm1(Kd[0, 0], Kd[0, 1], Kd[1, 0], Kd[1, 1]),
@@ -731,22 +710,6 @@ def _small(mats: dict[str, np.ndarray], n: int, abscissa: bool):
         kp_w = np.stack([np.stack([sa, sb + kw], -1), np.stack([sb - kw, sc], -1)], -2)
         kd_w = np.stack([np.stack([da, db], -1), np.stack([db, dc], -1)], -2)
     return fig, kp_w, kd_w
-
-
-def _errors(n, alpha, beta, gamma, gamma_d, m_inv, d_inv, m_norm, d_norm, ks_norm, ka_norm,
-            fro_s, fro_d, fro_a, fro_ar) -> dict[str, np.ndarray]:
-    """The error bounds of ``criteria._dense_invariants`` (without input errors):
-    ``m_inv``, ``d_inv`` proved bounds on ``||M^{-1}||_2``, ``||Kd^{-1}||_2``, and
-    ``kappa_2 <= ||.||_1 ||.^{-1}||_2``."""
-    cond_m, cond_d = m_norm * m_inv, d_norm * d_inv
-    return {
-        "alpha": alpha, "beta": beta, "gamma": gamma, "gamma_d": gamma_d,
-        "err_alpha": _err(n, cond_m, ks_norm, m_norm, alpha, fro_s, m_inv),
-        "err_beta": _err(n, cond_m, d_norm, m_norm, beta, fro_d, m_inv),
-        "err_gamma": _err(n, cond_m, ka_norm, m_norm, gamma, fro_a, m_inv),
-        "err_gamma_d": _err(n, cond_d, ka_norm, d_norm, gamma_d, fro_ar, d_inv),
-        "m_inv": m_inv, "d_inv": d_inv,
-    }
 
 
 # ----------------------------------------------------------------------------- n >= 3
@@ -789,15 +752,6 @@ def _skew_soa(C: np.ndarray) -> np.ndarray:
     return 0.5 * (C - C.transpose(1, 0, 2))
 
 
-def _one_norm_soa(A: np.ndarray) -> np.ndarray:
-    """Per-item 1-norm (largest column sum) of an (n, n, B) stack."""
-    return np.abs(A).sum(axis=0).max(axis=0)
-
-
-def _fro_soa(A: np.ndarray) -> np.ndarray:
-    return np.sqrt(np.sum(A * A, axis=(0, 1)))
-
-
 def _inverse_norms(A: np.ndarray, ok: np.ndarray, Lsoa: np.ndarray | None = None
                    ) -> np.ndarray:
     """Proved ``||A^{-1}||_2`` bounds per item (:func:`asymdesign.rigorous.lambda_min_lower_bound`;
@@ -817,35 +771,11 @@ def _inverse_norms(A: np.ndarray, ok: np.ndarray, Lsoa: np.ndarray | None = None
     if np.any(ok):
         tau[ok] = lambda_min_lower_bound(A[ok], None if estimate is None else estimate[ok])
     with np.errstate(divide="ignore"):
-        return np.where(tau > 0, (1.0 / np.where(tau > 0, tau, 1.0)) * (1.0 + 2.0 * _EPS), np.inf)
-
-
-def _eigvalsh(A: np.ndarray) -> np.ndarray:
-    """Batched ``eigvalsh``; items with non-finite entries get NaN eigenvalues (marked out of
-    range by the caller) instead of a ``LinAlgError`` for the whole stack."""
-    finite = np.isfinite(A).reshape(A.shape[0], -1).all(axis=1)
-    if np.all(finite):
-        return np.linalg.eigvalsh(A)
-    vals = np.linalg.eigvalsh(np.where(finite[:, None, None], A, np.eye(A.shape[-1])))
-    vals[~finite] = np.nan
-    return vals
+        return np.where(tau > 0, (1.0 / np.where(tau > 0, tau, 1.0)) * (1.0 + 2.0 * EPS), np.inf)
 
 
 def _eigvalsh_min(A: np.ndarray) -> np.ndarray:
-    return _eigvalsh(A)[:, 0]
-
-
-def _skew_norm(S: np.ndarray) -> np.ndarray:
-    """``s sqrt(lambda_max((S/s)^T (S/s)))``, ``s = max|S|`` (``criteria._skew_norm``), for a
-    (B, n, n) stack of skew matrices."""
-    n = S.shape[-1]
-    scale = np.abs(S).reshape(S.shape[0], n * n).max(axis=1)
-    safe = np.where(scale > 0, scale, 1.0)
-    S = S / safe[:, None, None]
-    G = np.swapaxes(S, 1, 2) @ S
-    G = 0.5 * (G + np.swapaxes(G, 1, 2))
-    top = _eigvalsh(G)[:, -1]
-    return np.where(scale > 0, safe * np.sqrt(np.maximum(top, 0.0)), 0.0)
+    return eigvalsh(A)[:, 0]
 
 
 def _gamma3(L: np.ndarray, w: np.ndarray) -> np.ndarray:
@@ -885,11 +815,11 @@ def _general(mats: dict[str, np.ndarray], n: int, abscissa: bool):
     else:
         ka_w = _skew_soa(_congruence_soa(Ls, Ka))
         ka_r = _skew_soa(_congruence_soa(Rs, Ka))
-        gamma, gamma_d = _skew_norm(_aos(ka_w)), _skew_norm(_aos(ka_r))
-        fro_a, fro_ar = _fro_soa(ka_w), _fro_soa(ka_r)
-    fig = _errors(n, alpha, beta, gamma, gamma_d, m_inv, d_inv,
-                  _one_norm_soa(Ms), _one_norm_soa(Kds), _one_norm_soa(Ks), _one_norm_soa(Ka),
-                  _fro_soa(ks_w), _fro_soa(kd_w), fro_a, fro_ar)
+        gamma, gamma_d = skew_norm(_aos(ka_w)), skew_norm(_aos(ka_r))
+        fro_a, fro_ar = frobenius_norm(_aos(ka_w)), frobenius_norm(_aos(ka_r))
+    fig = figure_errors(n, alpha, beta, gamma, gamma_d, m_inv, d_inv,
+                  one_norm(_aos(Ms)), one_norm(_aos(Kds)), one_norm(_aos(Ks)), one_norm(_aos(Ka)),
+                  frobenius_norm(_aos(ks_w)), frobenius_norm(_aos(kd_w)), fro_a, fro_ar)
     fig.update(ok_M=okM, ok_Kd=okD, redo=redo)
     if not abscissa:
         return fig, None, None
@@ -906,9 +836,6 @@ def _general_aos(M, Kd, Kp, L, R, okM, okD, m_inv, d_inv, n: int, abscissa: bool
     def sym(C: np.ndarray) -> np.ndarray:
         return 0.5 * (C + np.swapaxes(C, 1, 2))
 
-    def fro(C: np.ndarray) -> np.ndarray:
-        return np.sqrt(np.sum(C * C, axis=(1, 2)))
-
     Ks = sym(Kp)
     Ka = 0.5 * (Kp - np.swapaxes(Kp, 1, 2))
     ks_w, kd_w = sym(congruence(L, Ks)), sym(congruence(L, Kd))
@@ -916,10 +843,11 @@ def _general_aos(M, Kd, Kp, L, R, okM, okD, m_inv, d_inv, n: int, abscissa: bool
     ka_w = 0.5 * (ka_w - np.swapaxes(ka_w, 1, 2))
     ka_r = 0.5 * (ka_r - np.swapaxes(ka_r, 1, 2))
     alpha, beta = _eigvalsh_min(ks_w), _eigvalsh_min(kd_w)
-    gamma, gamma_d = _skew_norm(ka_w), _skew_norm(ka_r)
-    fig = _errors(n, alpha, beta, gamma, gamma_d, m_inv, d_inv,
-                  _one_norm(M), _one_norm(Kd), _one_norm(Ks), _one_norm(Ka),
-                  fro(ks_w), fro(kd_w), fro(ka_w), fro(ka_r))
+    gamma, gamma_d = skew_norm(ka_w), skew_norm(ka_r)
+    fig = figure_errors(n, alpha, beta, gamma, gamma_d, m_inv, d_inv,
+                  one_norm(M), one_norm(Kd), one_norm(Ks), one_norm(Ka),
+                  frobenius_norm(ks_w), frobenius_norm(kd_w), frobenius_norm(ka_w),
+                  frobenius_norm(ka_r))
     fig.update(ok_M=okM, ok_Kd=okD)
     return fig, (ks_w + ka_w if abscissa else None), (kd_w if abscissa else None)
 
@@ -940,62 +868,26 @@ def _abscissa(kp_w: np.ndarray, kd_w: np.ndarray, n: int, N: int) -> np.ndarray:
 
 # ----------------------------------------------------------------------------- verdicts
 def _verdicts(a, da, b, db, g, dg, gd, dgd, rtol: float) -> dict[str, dict[str, np.ndarray]]:
-    """``criteria._certificate`` for every item, as arrays (same operations, same order)."""
-    inf = np.inf
-    applicable = a > 0.0
-    beta_ok = b > db  # the original figures: Kd positive definite beyond rounding
-
-    def balance(t):  # criteria.balanced on arrays
-        out = [np.ldexp(x, 2 * t) for x in (a, da, g, dg)] + [
-            np.ldexp(x, t) for x in (b, db, gd, dgd)]
-        for i in (1, 3, 5, 7):
-            out[i] = out[i] + _SUBNORMAL
-        return out
-
-    def quotient(num, den):  # criteria._safe_quotient
-        return np.where(np.isfinite(num) & np.isfinite(den) & (den > 0), num / den, inf)
-
-    # shapiro: gamma / (beta sqrt(alpha)), balanced so that beta sqrt(alpha) ~ 1
-    t_s = balance_exponent(a, b)
-    a1, da1, g1, dg1, b1, db1, _, _ = balance(t_s)
-    sa1 = np.sqrt(a1)
-    den_lo = np.where((b1 > db1) & (a1 > da1), (b1 - db1) * np.sqrt(a1 - da1), 0.0)
-    den_hi = (b1 + db1) * np.sqrt(a1 + da1)
-    hi_s = quotient(g1 + dg1, den_lo)
-    ratio_s = g1 / (b1 * sa1)
-    lo_s = np.where(den_hi > 0, np.maximum(g1 - dg1, 0.0) / den_hi, 0.0)
-    margin_s = np.ldexp(b1 * sa1 - g1, -2 * t_s)
-    # damping_weighted: gamma_d / sqrt(alpha), balanced so that sqrt(alpha) ~ 1
-    t_d = balance_exponent(a)
-    a2, da2, _, _, _, _, gd2, dgd2 = balance(t_d)
-    sa2 = np.sqrt(a2)
-    den_lo_d = np.where(a2 > da2, np.sqrt(a2 - da2), 0.0)
-    hi_d = np.minimum(quotient(gd2 + dgd2, den_lo_d), hi_s)
-    hi_d = np.where(beta_ok, hi_d, inf)
-    ratio_d = gd2 / sa2
-    lo_d = np.maximum(gd2 - dgd2, 0.0) / np.sqrt(a2 + da2)
-    margin_d = np.ldexp(sa2 - gd2, -t_d)
+    """Every registered criterion's interval and the one verdict rule
+    (:func:`asymdesign.criteria.decide`) for every item: the per-system computation on arrays."""
     out = {}
-    for method, ratio, lo, hi, margin in (
-            ("shapiro", ratio_s, lo_s, hi_s, margin_s),
-            ("damping_weighted", ratio_d, lo_d, hi_d, margin_d)):
-        finite_hi = np.isfinite(hi)
-        pos = (ratio > 0) & finite_hi
-        band = np.where(pos, np.maximum(np.maximum(rtol, hi / ratio - 1.0), 1.0 - lo / ratio),
-                        np.where(finite_hi, rtol, inf))
-        certified = hi * (1.0 + rtol + RATIO_ROUNDING) < 1.0
-        refuted = lo * (1.0 - rtol) > 1.0
-        out[method] = {
-            "ratio": np.where(applicable, ratio, inf),
-            "margin": np.where(applicable, margin, -inf),
-            "certified": applicable & certified,
-            "applicable": applicable,
-            "inconclusive": np.where(applicable, ~certified & ~refuted, a + da > 0.0),
-            "admissible_scale": np.where(applicable, np.where(ratio == 0.0, inf, 1.0 / ratio),
-                                         0.0),
-            "tolerance": np.where(applicable, band, rtol),
-        }
+    for criterion in criteria():
+        ratio, lo, hi, margin = criterion.interval(a, da, b, db, g, dg, gd, dgd)
+        out[criterion.name] = decide(a, da, ratio, lo, hi, margin, rtol)
     return out
+
+
+def _best(per: dict[str, dict[str, np.ndarray]], names: tuple[str, ...]) -> np.ndarray:
+    """Index of the winner of ``"best"`` per item, as :func:`asymdesign.criteria.best_of`:
+    certified before not, then the smallest ratio, ties to the earlier criterion."""
+    certified = np.stack([per[m]["certified"] for m in names])
+    ratio = np.stack([per[m]["ratio"] for m in names])
+    group = certified == certified.any(axis=0)[None]  # the members of the better class
+    key = np.where(group, np.where(np.isnan(ratio), np.inf, ratio), np.inf)
+    first_member = np.argmax(group, axis=0)
+    pick = np.argmin(key, axis=0)
+    # argmin of all-inf keys is 0: take the first member of the class instead
+    return np.where(np.isinf(key.min(axis=0)), first_member, pick)
 
 
 _FIELDS = ("ratio", "margin", "certified", "inconclusive", "applicable", "tolerance",
@@ -1015,16 +907,14 @@ def _assemble(fig: dict[str, np.ndarray], status: np.ndarray, n: int, rtol: floa
             blocks.append(_verdicts(f["alpha"], f["err_alpha"], f["beta"], f["err_beta"],
                                     f["gamma"], f["err_gamma"], f["gamma_d"], f["err_gamma_d"],
                                     rtol))
+    names = tuple(per_name for per_name in blocks[0])
     per = {m: {k: np.concatenate([blk[m][k] for blk in blocks]) for k in _FIELDS}
-           for m in METHODS}
-    sh, dw = per["shapiro"], per["damping_weighted"]
-    # best_of: min over (shapiro, damping_weighted) of (not certified, ratio); ties to shapiro
-    pick = (dw["certified"] & ~sh["certified"]) | (
-        (dw["certified"] == sh["certified"]) & (dw["ratio"] < sh["ratio"]))
-    per["best"] = {k: np.where(pick, dw[k], sh[k]) for k in _FIELDS}
+           for m in names}
+    pick = _best(per, names)
+    per[BEST] = {k: np.choose(pick, [per[m][k] for m in names]) for k in _FIELDS}
     best = pick.astype(np.int8)
     best[bad] = -1
-    for m in BATCH_METHODS:
+    for m in (*names, BEST):
         d = per[m]
         for k in ("ratio", "margin", "tolerance", "admissible_scale"):
             d[k] = np.asarray(d[k], dtype=np.float64)
@@ -1039,8 +929,8 @@ def _assemble(fig: dict[str, np.ndarray], status: np.ndarray, n: int, rtol: floa
         method=method, rtol=rtol, n=n,
         **{k: fig[k] for k in ("alpha", "beta", "gamma", "gamma_d", "err_alpha", "err_beta",
                                "err_gamma", "err_gamma_d")},
-        **{k: {m: per[m][k] for m in BATCH_METHODS} for k in _FIELDS},
-        best_code=best, status=status,
+        **{k: {m: per[m][k] for m in (*names, BEST)} for k in _FIELDS},
+        best_code=best, status=status, methods=names,
     )
 
 

@@ -47,7 +47,7 @@ from typing import Any
 
 import numpy as np
 
-from .criteria import METHODS
+from .criteria import METHODS, criteria
 from .errors import ModelError
 from .exact import eigenvalues
 from .system import System
@@ -1034,23 +1034,16 @@ _LIMITS = (
 
 
 def wedge_margins(study: Any) -> dict[str, np.ndarray]:
-    """The relative margins ``1 - ratio`` of both certificates at the study's angles.
+    """The relative margins ``1 - ratio`` of every registered criterion at the study's angles.
 
-    ``ratio = gamma / (beta sqrt(alpha))`` (Theorem 1, ``"shapiro"``) and
-    ``ratio = gamma_d / sqrt(alpha)`` (``"damping_weighted"``); a criterion certifies where its
-    margin is positive (up to its rounding band). Where ``alpha <= 0`` the margin is ``-inf``.
+    Each ratio is the criterion's nominal formula (:attr:`asymdesign.criteria.Criterion.ratio`:
+    ``gamma / (beta sqrt(alpha))`` for Theorem 1, ``"shapiro"``; ``gamma_d / sqrt(alpha)`` for
+    ``"damping_weighted"``); a criterion certifies where its margin is positive (up to its
+    rounding band). Where ``alpha <= 0`` the margin is ``-inf``.
     """
-    alpha = np.asarray(study.alpha, dtype=float)
-    beta = np.asarray(study.beta, dtype=float)
-    gamma = np.asarray(study.gamma, dtype=float)
-    gamma_d = np.asarray(study.gamma_d, dtype=float)
-    root = np.sqrt(np.where(alpha > 0, alpha, np.nan))
-    with np.errstate(divide="ignore", invalid="ignore"):
-        r_s = np.where(gamma == 0, 0.0, gamma / (beta * root))
-        r_d = np.where(gamma_d == 0, 0.0, gamma_d / root)
-    r_s = np.where(alpha > 0, r_s, np.inf)
-    r_d = np.where(alpha > 0, r_d, np.inf)
-    return {"shapiro": 1.0 - r_s, "damping_weighted": 1.0 - r_d}
+    figures = [np.asarray(getattr(study, k), dtype=float)
+               for k in ("alpha", "beta", "gamma", "gamma_d")]
+    return {c.name: 1.0 - c.ratio(*figures) for c in criteria()}
 
 
 def plot_wedge(study: Any, path: str | os.PathLike[str] | None = None, ax: Any = None):

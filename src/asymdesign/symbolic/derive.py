@@ -30,7 +30,7 @@ import numpy as np
 import sympy as sp
 
 from ..batch import certify_batch
-from ..criteria import METHODS
+from ..criteria import check_method, get
 from .parametric import ParametricSystem, exact_number, matrix_function
 from .region import ExactRegion, exact_region
 from .sets import NonPolynomialError, ParameterSet, solve_inequalities
@@ -71,6 +71,23 @@ def _validity(psys: ParametricSystem) -> list[sp.Expr]:
     for mat in (psys.M, psys.Kd):
         out += [m for m in leading_minors(mat) if not (m.is_number and m > 0)]
     return out
+
+
+@dataclass(frozen=True)
+class ClosedFormFigures:
+    """What a criterion's ``closed_form`` receives (:class:`asymdesign.criteria.Criterion`):
+    SymPy matrices ``Ks``, ``M``, ``Kd``, ``det(M)``, ``det(Kd)``, the skew weights ``w^T M w``
+    and ``w^T Kd w`` (``w`` the axial vector of ``Ka``) and ``beta`` (``None`` without a closed
+    form)."""
+
+    Ks: sp.MatrixBase
+    M: sp.MatrixBase
+    Kd: sp.MatrixBase
+    detM: sp.Expr
+    detKd: sp.Expr
+    wMw: sp.Expr
+    wDw: sp.Expr
+    beta: sp.Expr | None
 
 
 @dataclass(frozen=True)
@@ -203,8 +220,7 @@ def derive(psys: ParametricSystem, method: str = "damping_weighted", *,
         For ``n > 3`` no closed form exists (extreme eigenvalues of ``n x n`` pencils); the
         derivation then says so in ``notes`` and carries no conditions.
     """
-    if method not in METHODS:
-        raise ValueError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}")
+    check_method(method, allow_best=False)
     fixed = dict(fixed or {})
     n = psys.n
     Ks, Ka, M, Kd = psys.Ks, psys.Ka, psys.M, psys.Kd
@@ -228,23 +244,19 @@ def derive(psys: ParametricSystem, method: str = "damping_weighted", *,
     if n == 3 and alpha is None:
         notes.append("alpha is the smallest root of the cubic det(Ks - lambda M) = 0; the "
                      "condition is used in its eigenvalue-free (Sylvester) form")
-    if method == "damping_weighted":
-        conds = leading_minors(detKd * Ks - wDw * M)
-        notes.append("condition: det(Kd) Ks - (w^T Kd w) M > 0, i.e. gamma_d^2 < alpha")
-    elif beta is None:
-        notes.append("beta = lambda_min(Kd, M) is a cubic root depending on the parameters: no "
-                     "closed-form Theorem 1 condition; use method='damping_weighted'")
-        conds = []
-    else:
-        conds = leading_minors(beta**2 * detM * Ks - wMw * M)
-        notes.append("condition: beta^2 det(M) Ks - (w^T M w) M > 0, i.e. gamma^2/beta^2 < alpha")
+    criterion = get(method)
+    if criterion.closed_form is None:
+        raise ValueError(f"criterion {method!r} has no closed form for derivations")
+    form, note = criterion.closed_form(ClosedFormFigures(Ks, M, Kd, detM, detKd, wMw, wDw, beta))
+    notes.append(note)
+    conds = [] if form is None else leading_minors(form)
     if n == 3 and alpha is not None:
         notes.append("M, Ks constant: alpha is an algebraic number (CRootOf)")
     conds = [c for c in conds if not (c.is_number and c > 0)]
     validity = _validity(psys)
     deriv = Derivation(psys, method, alpha, beta, gamma, gamma_d, alpha_poly, tuple(conds),
                        tuple(validity), tuple(notes), fixed={str(k): v for k, v in fixed.items()})
-    if method == "shapiro" and beta is None:
+    if form is None:
         return deriv
     return _with_sets(deriv, parameter, domain, fixed, exact)
 

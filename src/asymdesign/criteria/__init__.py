@@ -1,0 +1,107 @@
+"""Sufficient stability certificates for ``M p'' + Kd p' + Kp p = 0`` (docs/theory.md,
+"Certificates").
+
+One module per criterion, registered in one registry (:mod:`.registry`):
+
+``"shapiro"`` (:mod:`.shapiro`) — Theorem 1 / Corollary 2.1 of A. Shapiro, "Stability of
+second-order asymmetric linear mechanical systems with application to robot grasping"::
+
+    alpha = lambda_min(Ks, M),  beta = lambda_min(Kd, M),
+    gamma = ||L^{-1} Ka L^{-T}||_2  (M = L L^T)
+    gamma < beta * sqrt(alpha)   =>   asymptotically stable.
+
+``"damping_weighted"`` (:mod:`.damping_weighted`) — never weaker than Theorem 1::
+
+    gamma_d = rho(Kd^{-1} Ka) = ||R^{-1} Ka R^{-T}||_2  (Kd = R R^T)
+    gamma_d < sqrt(alpha)   =>   asymptotically stable.
+
+The figures and their proved error bounds come from :mod:`.invariants` with the one rounding
+model of :mod:`.rounding` (shared with :mod:`asymdesign.batch`); every criterion's verdict is
+the rule :func:`.registry.decide`. A new criterion is one module that registers a
+:class:`Criterion`; ``certify``, ``certify_batch``, ``compare``, sweeps, the CLI table and the
+reports then offer it.
+"""
+
+from __future__ import annotations
+
+from . import damping_weighted, shapiro  # noqa: F401  (register the built-in criteria, in order)
+from .certificate import (
+    DEFAULT_RTOL,
+    METHODS,
+    Certificate,
+    best_of,
+    certificate_from_invariants,
+    certificates,
+    certify,
+    min_damping_scale,
+)
+from .decay import DecayRate, decay_rate
+from .invariants import (
+    SOLVERS,
+    SPARSE_AUTO_MAX_DENSITY,
+    SPARSE_AUTO_MIN_N,
+    InputError,
+    Invariants,
+    balanced,
+    invariants,
+    unscale_invariants,
+    use_sparse_path,
+)
+from .registry import (
+    BEST,
+    VERDICTS,
+    Criterion,
+    CriterionNames,
+    check_method,
+    criteria,
+    decide,
+    get,
+    labels,
+    names,
+    register,
+    unregister,
+)
+from .rounding import (
+    RATIO_ROUNDING,
+    SAFETY,
+    balance_exponent,
+    charge_input_error,
+)
+
+__all__ = [
+    "BEST",
+    "DEFAULT_RTOL",
+    "METHODS",
+    "RATIO_ROUNDING",
+    "SAFETY",
+    "SOLVERS",
+    "SPARSE_AUTO_MAX_DENSITY",
+    "SPARSE_AUTO_MIN_N",
+    "VERDICTS",
+    "Certificate",
+    "Criterion",
+    "CriterionNames",
+    "DecayRate",
+    "InputError",
+    "Invariants",
+    "balance_exponent",
+    "balanced",
+    "best_of",
+    "certificate_from_invariants",
+    "certificates",
+    "certify",
+    "charge_input_error",
+    "check_method",
+    "criteria",
+    "decay_rate",
+    "decide",
+    "get",
+    "invariants",
+    "labels",
+    "min_damping_scale",
+    "names",
+    "register",
+    "unregister",
+    "unscale_invariants",
+    "use_sparse_path",
+]

@@ -1,0 +1,229 @@
+"""The registry of sufficient stability criteria: one entry per criterion, one verdict rule.
+
+A criterion is a :class:`Criterion`: its name (the key used by every API, output and file), its
+labels for people (plain text and TeX), the condition it checks, and two functions of the
+figures ``alpha, beta, gamma, gamma_d`` (:class:`~asymdesign.criteria.Invariants`), both
+vectorized over NumPy arrays so that one implementation serves the per-system, sparse and
+batched certificates:
+
+``ratio(alpha, beta, gamma, gamma_d)``
+    the nominal ratio (``< 1`` proves stability) on exact figures, for charts;
+``interval(alpha, err_alpha, beta, err_beta, gamma, err_gamma, gamma_d, err_gamma_d)``
+    the rounding model of the criterion: the nominal ratio, its worst-case lower and upper
+    values over the error boxes of the figures, and the margin, as arrays.
+
+:func:`decide` turns ``(ratio, lo, hi)`` into a verdict, the same rule for every criterion
+(docs/theory.md, "Rounding"): ``certified`` only when ``hi (1 + rtol + RATIO_ROUNDING) < 1``,
+``refuted`` when ``lo (1 - rtol) > 1``, otherwise ``inconclusive``.
+
+Adding a criterion is one new module that builds a :class:`Criterion` and passes it to
+:func:`register` (``asymdesign.criteria`` imports the built-in ones); ``certify``,
+``certify_batch``, ``compare``, sweeps, the CLI table and the reports then offer it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterator, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ..errors import ModelError
+from .rounding import RATIO_ROUNDING, maximum, where
+
+__all__ = ["BEST", "VERDICTS", "Criterion", "CriterionNames", "check_method", "criteria",
+           "decide", "get", "labels", "names", "register", "unregister"]
+
+#: The pseudo-method that asks for every criterion and reports the strongest.
+BEST = "best"
+#: Verdict words, by code: the first four are those of ``Certificate.verdict``; ``"invalid"``
+#: marks an item of a batch whose matrices are not valid.
+VERDICTS: tuple[str, ...] = ("certified", "not certified", "inconclusive", "not applicable",
+                             "invalid")
+
+Interval = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+
+
+@dataclass(frozen=True)
+class Criterion:
+    """A sufficient stability criterion.
+
+    Attributes
+    ----------
+    name : str
+        Key in every API and output (``method="shapiro"``, ``ratio_shapiro`` columns).
+    label : str
+        Plain-text name for tables and reports, e.g. ``"Theorem 1 (shapiro)"``.
+    short_label : str
+        Short plain-text name for chart legends, e.g. ``"Theorem 1"``.
+    condition : str
+        The condition in plain text, e.g. ``"gamma < beta*sqrt(alpha)"``.
+    ratio_text : str
+        The ratio in plain text, e.g. ``"gamma / (beta sqrt(alpha))"``.
+    title_tex : str
+        TeX title with the condition, for LaTeX reports.
+    ratio : callable
+        Nominal ratio from ``(alpha, beta, gamma, gamma_d)``, vectorized (``inf`` where
+        ``alpha <= 0`` is the caller's business: :func:`decide` masks it).
+    interval : callable
+        ``(alpha, err_alpha, beta, err_beta, gamma, err_gamma, gamma_d, err_gamma_d) ->
+        (ratio, lo, hi, margin)`` on arrays: the nominal ratio, proved lower and upper values
+        of the ratio over the error boxes, and the margin in the system's units.
+    source : str
+        Where the criterion is stated and proved (a section of docs/theory.md).
+    color : str
+        Matplotlib colour of the criterion in charts.
+    closed_form : callable, optional
+        For SymPy derivations (``n <= 3``): given an object with attributes ``Ks, M, Kd, detM,
+        detKd, wMw, wDw, beta`` (SymPy matrices and expressions; ``beta`` may be ``None``),
+        return ``(P, note)`` with ``P`` a matrix whose positive definiteness is the condition
+        (``None`` when there is no closed form) and a sentence for the derivation's notes.
+    """
+
+    name: str
+    label: str
+    short_label: str
+    condition: str
+    ratio_text: str
+    title_tex: str
+    ratio: Callable[..., Any]
+    interval: Callable[..., Interval]
+    source: str = ""
+    color: str = "tab:gray"
+    closed_form: Callable[[Any], tuple[Any, str]] | None = None
+
+    def __post_init__(self) -> None:
+        if not (isinstance(self.name, str) and self.name.isidentifier()
+                and self.name != BEST):
+            raise ValueError(f"criterion name must be an identifier other than {BEST!r} "
+                             f"(got {self.name!r})")
+
+
+_REGISTRY: dict[str, Criterion] = {}
+
+
+def register(criterion: Criterion, *, replace: bool = False) -> Criterion:
+    """Add ``criterion`` to the registry (after the ones already there) and return it.
+
+    The order of registration is the order of tables and of ties in ``"best"`` (the earlier
+    criterion wins a tie): register weaker criteria first. ``replace=True`` replaces an entry of
+    the same name in place.
+    """
+    if criterion.name in _REGISTRY and not replace:
+        raise ValueError(f"a criterion named {criterion.name!r} is already registered")
+    _REGISTRY[criterion.name] = criterion
+    return criterion
+
+
+def unregister(name: str) -> None:
+    """Remove a criterion (the built-in ones can be removed too; tests restore them)."""
+    if name not in _REGISTRY:
+        raise KeyError(name)
+    del _REGISTRY[name]
+
+
+def criteria() -> tuple[Criterion, ...]:
+    """The registered criteria, in registration order."""
+    return tuple(_REGISTRY.values())
+
+
+def names() -> tuple[str, ...]:
+    """Names of the registered criteria, in registration order."""
+    return tuple(_REGISTRY)
+
+
+def get(name: str) -> Criterion:
+    """The criterion called ``name`` (``ModelError`` naming the choices otherwise)."""
+    try:
+        return _REGISTRY[name]
+    except (KeyError, TypeError):
+        raise ModelError(f"method: unknown method {name!r}; choose one of "
+                         f"{', '.join(names())}") from None
+
+
+def labels() -> dict[str, str]:
+    """``{name: label}`` of the registered criteria, plus ``"best"``."""
+    out = {c.name: c.label for c in _REGISTRY.values()}
+    out[BEST] = BEST
+    return out
+
+
+def check_method(method: str, allow_best: bool = True) -> None:
+    """``ValueError`` unless ``method`` is a registered criterion (or ``"best"``)."""
+    allowed = (*names(), BEST) if allow_best else names()
+    if method not in allowed:
+        raise ValueError(f"unknown method {method!r}; choose one of {', '.join(allowed)}")
+
+
+class CriterionNames(Sequence[str]):
+    """A live, read-only view of the registered names (``METHODS``): ``in``, iteration,
+    indexing and comparison with tuples see criteria registered after import."""
+
+    def __init__(self, with_best: bool = False) -> None:
+        self._with_best = with_best
+
+    def _names(self) -> tuple[str, ...]:
+        return (*names(), BEST) if self._with_best else names()
+
+    def __getitem__(self, i: Any) -> Any:
+        return self._names()[i]
+
+    def __len__(self) -> int:
+        return len(self._names())
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._names())
+
+    def __contains__(self, value: object) -> bool:
+        return value in self._names()
+
+    def __eq__(self, other: object) -> bool:
+        if isinstance(other, CriterionNames):
+            return self._names() == other._names()
+        if isinstance(other, (tuple, list)):
+            return self._names() == tuple(other)
+        return NotImplemented
+
+    def __hash__(self) -> int:
+        return hash(self._names())
+
+    def __add__(self, other: Any) -> tuple[str, ...]:
+        return self._names() + tuple(other)
+
+    def __radd__(self, other: Any) -> tuple[str, ...]:
+        return tuple(other) + self._names()
+
+    def __repr__(self) -> str:
+        return repr(self._names())
+
+
+def decide(alpha: Any, err_alpha: Any, ratio: Any, lo: Any, hi: Any, margin: Any,
+           rtol: float) -> dict[str, np.ndarray]:
+    """The verdict rule shared by every criterion and every path (arrays).
+
+    ``applicable`` where ``alpha > 0``; there ``band = max(rtol, hi/ratio - 1, 1 - lo/ratio)``
+    (``rtol`` when ``ratio = 0``, ``inf`` when ``hi`` is infinite), ``certified`` iff
+    ``hi (1 + rtol + RATIO_ROUNDING) < 1``, ``inconclusive`` iff neither certified nor
+    ``lo (1 - rtol) > 1``. Not applicable: ratio ``inf``, margin ``-inf``, inconclusive when
+    ``alpha`` is zero within its error, admissible scale 0. Call under
+    ``np.errstate(all="ignore")``.
+    """
+    inf = np.float64(np.inf)
+    applicable = alpha > 0.0
+    finite_hi = hi < inf  # hi >= 0 (False for NaN)
+    band = where((ratio > 0) & finite_hi,
+                    maximum(maximum(rtol, hi / ratio - 1.0), 1.0 - lo / ratio),
+                    where(finite_hi, rtol, inf))
+    certified = hi * (1.0 + rtol + RATIO_ROUNDING) < 1.0
+    refuted = lo * (1.0 - rtol) > 1.0
+    return {
+        "ratio": where(applicable, ratio, inf),
+        "margin": where(applicable, margin, -inf),
+        "certified": applicable & certified,
+        "applicable": applicable,
+        "inconclusive": where(applicable, ~certified & ~refuted, alpha + err_alpha > 0.0),
+        "refuted": applicable & refuted,
+        "admissible_scale": where(applicable, where(ratio == 0.0, inf, 1.0 / ratio), 0.0),
+        "tolerance": where(applicable, band, rtol),
+    }

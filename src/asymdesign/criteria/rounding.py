@@ -1,0 +1,214 @@
+"""The one rounding model of the certificate figures, shared by the dense, sparse and batched
+paths (docs/theory.md, "Rounding").
+
+Every function takes NumPy arrays (one value per system of a batch) or scalars; the per-system
+code calls them with scalars, the batched code with arrays, so both evaluate the same IEEE
+operations in the same order.
+
+Figure errors (:func:`figure_error`) follow the LAPACK Users' Guide bound for the
+symmetric-definite eigenproblem ``A z = lambda B z`` (section 4.10, ``EERRBD = eps / RCONDB^2
+* (ANORM/BNORM + |lambda|)``), inflated by ``SAFETY n``, with the condition number
+``||B||_1 ||B^{-1}||_2`` from a *proved* bound on ``||B^{-1}||_2`` (:mod:`asymdesign.rigorous`,
+Higham, *Accuracy and Stability of Numerical Algorithms*, 2nd ed., Thm 10.3), plus an absolute
+floor for gradual underflow. Input errors are charged by :func:`charge_input_error`. Ratios are
+evaluated on figures balanced by a power of two (:func:`balance_exponent`,
+:func:`balance_figures`), which leaves every ratio unchanged and keeps its products in range.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from ..rigorous import UNDERFLOW_FLOOR
+
+__all__ = ["EPS", "RATIO_ROUNDING", "SAFETY", "SUBNORMAL", "TINY", "balance_exponent",
+           "balance_figures", "balanced_pair", "charge_input_error", "figure_error",
+           "figure_errors", "ldexp", "maximum", "minimum", "safe_quotient", "sqrt", "where"]
+
+#: Safety factor on the LAPACK-style error estimates.
+SAFETY = 8.0
+#: Machine epsilon of float64 (``2^-52``).
+EPS = float(np.finfo(np.float64).eps)
+#: Smallest normal float64.
+TINY = float(np.finfo(np.float64).tiny)
+#: Smallest subnormal float64: the largest rounding of an exact scaling into that range.
+SUBNORMAL = 2.0 ** -1074
+#: Relative rounding of the few operations that form a ratio bound from the figures.
+RATIO_ROUNDING = 16.0 * EPS
+
+
+def figure_error(n: int, cond: Any, a_norm: Any, b_norm: Any, value: Any, c_norm: Any,
+                 b_inv: Any) -> Any:
+    """Error bound of one figure ``lambda(A, B)`` computed by whitening with ``B``.
+
+    ``SAFETY n (eps (cond (||A||/||B|| + |value|) + ||C||_F) + 2^-1060 (||B^-1|| + 1))``: the
+    first term is LAPACK's bound for whitening and the eigen-solve (``cond`` a proved upper
+    bound on ``kappa_2(B)``); ``||C||_F`` (the whitened matrix) covers the spread of the spectrum
+    when a single extreme eigenvalue is asked for; the last term is an absolute floor for gradual
+    underflow (each operation below the normal range errs by up to ``2^-1075`` absolutely, which
+    the whitening amplifies by at most ``||B^{-1}||``). ``inf`` where the bound cannot be formed
+    (``B`` underflowed or is not proved positive definite).
+    """
+    with np.errstate(all="ignore"):
+        err = SAFETY * n * (EPS * (cond * (a_norm / b_norm + np.abs(value)) + c_norm)
+                            + UNDERFLOW_FLOOR * (b_inv + 1.0))
+        return np.where(np.isfinite(err) & (b_norm > 0.0), err, np.inf)
+
+
+def figure_errors(n: int, alpha: Any, beta: Any, gamma: Any, gamma_d: Any, m_inv: Any,
+                  d_inv: Any, m_norm: Any, d_norm: Any, ks_norm: Any, ka_norm: Any, fro_s: Any,
+                  fro_d: Any, fro_a: Any, fro_ar: Any) -> dict[str, Any]:
+    """The four figures and their errors (:func:`figure_error`), without input errors.
+
+    ``m_inv``, ``d_inv`` are proved bounds on ``||M^{-1}||_2``, ``||Kd^{-1}||_2``; norms are
+    1-norms of ``M``, ``Kd``, ``Ks``, ``Ka`` and Frobenius norms of the whitened ``Ks``, ``Kd``,
+    ``Ka`` (by ``M``) and ``Ka`` (by ``Kd``); ``kappa_2 <= ||.||_1 ||.^{-1}||_2``.
+    """
+    cond_m, cond_d = m_norm * m_inv, d_norm * d_inv
+    return {
+        "alpha": alpha, "beta": beta, "gamma": gamma, "gamma_d": gamma_d,
+        "err_alpha": figure_error(n, cond_m, ks_norm, m_norm, alpha, fro_s, m_inv),
+        "err_beta": figure_error(n, cond_m, d_norm, m_norm, beta, fro_d, m_inv),
+        "err_gamma": figure_error(n, cond_m, ka_norm, m_norm, gamma, fro_a, m_inv),
+        "err_gamma_d": figure_error(n, cond_d, ka_norm, d_norm, gamma_d, fro_ar, d_inv),
+        "m_inv": m_inv, "d_inv": d_inv,
+    }
+
+
+def charge_input_error(alpha: Any, beta: Any, gamma: Any, gamma_d: Any, err_alpha: Any,
+                       err_beta: Any, err_gamma: Any, err_gamma_d: Any, e_ks: Any, e_kd: Any,
+                       e_ka: Any, e_g: Any, m_inv: Any, d_inv: Any) -> tuple[Any, Any, Any, Any]:
+    """Errors of the four figures with input errors charged (docs/theory.md, "Rounding" and
+    "Gyroscopic perturbations").
+
+    ``alpha``, ``beta``, ``gamma`` move by at most ``||E|| ||M^{-1}||``; ``gamma_d`` is at most
+    ``(gamma_d + err + ||E_a|| ||Kd^{-1}||) / (1 - ||E_d|| ||Kd^{-1}||)``; a gyroscopic error
+    ``G`` adds ``delta min(gamma / beta, gamma_d)`` to ``err_alpha`` (``delta = ||G||
+    ||M^{-1}||``). ``m_inv``, ``d_inv`` are proved bounds on ``||M^{-1}||_2``,
+    ``||Kd^{-1}||_2``; every input is in the same (scaled) units. Returns the four errors
+    (``inf`` where a bound cannot be formed).
+    """
+    with np.errstate(all="ignore"):
+        da = err_alpha + m_inv * e_ks
+        db = err_beta + m_inv * e_kd
+        dg = err_gamma + m_inv * e_ka
+        shrink = d_inv * e_kd  # Kd + F >= (1 - shrink) Kd
+        gd_hi = np.where(shrink < 1.0, (gamma_d + err_gamma_d + d_inv * e_ka) / (1.0 - shrink),
+                         np.inf)
+        dgd = np.maximum(gd_hi - gamma_d, err_gamma_d) * (1.0 + 4.0 * EPS)
+        nu_over_d = np.minimum(np.where(beta > db, (gamma + dg) / (beta - db), np.inf),
+                               gamma_d + dgd)
+        da = da + np.where(e_g > 0.0, m_inv * e_g * nu_over_d, 0.0)
+        out = tuple(np.where(np.isfinite(x), x, np.inf) for x in (da, db, dg, dgd))
+    return out
+
+
+# Elementwise operations for arrays and for the scalars of one system. NumPy's functions on
+# scalars go through 0-d arrays (about a microsecond each); for ``np.float64`` scalars these
+# take the ``math`` route, with the same IEEE results (``sqrt`` and ``ldexp`` are correctly
+# rounded in both; NaN propagates as in ``np.maximum``/``np.minimum``). The interval of a
+# criterion written with them serves the per-system and the batched path alike.
+_SCALARS = (float, np.floating)
+_BOOLS = (bool, np.bool_)
+_VALUES = (float, np.floating, bool, np.bool_)
+
+
+def where(cond: Any, a: Any, b: Any) -> Any:
+    """``np.where`` (a scalar condition picks one of two scalars)."""
+    if isinstance(cond, _BOOLS) and isinstance(a, _VALUES) and isinstance(b, _VALUES):
+        return a if cond else b
+    return np.where(cond, a, b)
+
+
+def sqrt(x: Any) -> Any:
+    """``np.sqrt`` (NaN for a negative scalar)."""
+    if isinstance(x, _SCALARS):
+        return np.float64(math.sqrt(x)) if x >= 0.0 else np.float64(math.nan)
+    return np.sqrt(x)
+
+
+def ldexp(x: Any, e: Any) -> Any:
+    """``np.ldexp`` (``+-inf`` on overflow)."""
+    if isinstance(x, _SCALARS) and isinstance(e, (int, np.integer)):
+        try:
+            return np.float64(math.ldexp(x, int(e)))
+        except OverflowError:
+            return np.float64(math.copysign(math.inf, x))
+    return np.ldexp(x, e)
+
+
+def maximum(x: Any, y: Any) -> Any:
+    """``np.maximum`` (NaN if either is NaN)."""
+    if isinstance(x, _SCALARS) and isinstance(y, _SCALARS):
+        return x if (x >= y or x != x) else y
+    return np.maximum(x, y)
+
+
+def minimum(x: Any, y: Any) -> Any:
+    """``np.minimum`` (NaN if either is NaN)."""
+    if isinstance(x, _SCALARS) and isinstance(y, _SCALARS):
+        return x if (x <= y or x != x) else y
+    return np.minimum(x, y)
+
+
+def binary_exponent(x: Any) -> Any:
+    """The exponent ``e`` of ``x = m 2^e``, ``0.5 <= |m| < 1`` (``np.frexp(x)[1]``; 0 for
+    zero, infinities and NaN)."""
+    if isinstance(x, _SCALARS):
+        return math.frexp(x)[1] if math.isfinite(x) else 0
+    return np.frexp(x)[1]
+
+
+def balance_exponent(alpha: Any, beta: Any = None) -> Any:
+    """Time-scaling exponent ``t`` that brings a criterion's denominator near 1.
+
+    The ratios of the criteria are invariant under ``alpha -> 4^t alpha``, ``gamma -> 4^t
+    gamma``, ``beta -> 2^t beta``, ``gamma_d -> 2^t gamma_d`` (the time scaling of
+    :mod:`asymdesign.scaling`); evaluating them on balanced figures keeps the products and
+    quotients in range whatever the system's units (a denominator that overflows would
+    otherwise make a ratio 0). With ``beta``: ``beta sqrt(alpha) ~ 1`` (Theorem 1); without:
+    ``sqrt(alpha) ~ 1`` (damping-weighted). Arrays or scalars; ``t = 0`` where a figure is not
+    positive and finite.
+    """
+    ok = (alpha > 0.0) & (alpha < np.inf)  # False for NaN too
+    ea = binary_exponent(alpha)
+    if beta is None:
+        return _where_int(ok, -(ea // 4))
+    ok = ok & (beta > 0.0) & (beta < np.inf)
+    return _where_int(ok, -((2 * binary_exponent(beta) + ea) // 4))
+
+
+def _where_int(ok: Any, t: Any) -> Any:
+    if isinstance(ok, _BOOLS):
+        return int(t) if ok else 0
+    return np.where(ok, t, 0)
+
+
+def balanced_pair(value: Any, err: Any, power: int, t: Any) -> tuple[Any, Any]:
+    """A figure and its error time-scaled by ``2^(power t)`` (exact ``ldexp``; ``power`` 2
+    for ``alpha``, ``gamma``, 1 for ``beta``, ``gamma_d``), the error grown by the smallest
+    subnormal to cover a result that lands below the normal range. Call under
+    ``np.errstate(all="ignore")`` (a scaling may overflow to ``inf``)."""
+    e = power * t
+    return ldexp(value, e), ldexp(err, e) + SUBNORMAL
+
+
+def balance_figures(t: Any, alpha: Any, err_alpha: Any, beta: Any, err_beta: Any, gamma: Any,
+                    err_gamma: Any, gamma_d: Any, err_gamma_d: Any) -> tuple[Any, ...]:
+    """All four figures and errors balanced by :func:`balanced_pair`, in argument order."""
+    with np.errstate(all="ignore"):
+        return (*balanced_pair(alpha, err_alpha, 2, t), *balanced_pair(beta, err_beta, 1, t),
+                *balanced_pair(gamma, err_gamma, 2, t),
+                *balanced_pair(gamma_d, err_gamma_d, 1, t))
+
+
+def safe_quotient(num: Any, den: Any) -> Any:
+    """``num / den`` as an upper bound (``num >= 0``): infinite unless ``den`` is finite and
+    positive. Call under ``np.errstate(all="ignore")``."""
+    ok = (den > 0.0) & (den < np.inf)
+    if isinstance(ok, _BOOLS):
+        return num / den if ok else np.float64(np.inf)
+    return np.where(ok, num / den, np.inf)

@@ -1,0 +1,110 @@
+"""The criteria registry: a toy criterion registered in a test reaches every front end.
+
+The toy is Theorem 1 with its ratio doubled (``2 gamma / (beta sqrt(alpha)) < 1``), a weaker and
+therefore sound criterion whose verdicts can be predicted from Theorem 1's.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import asymdesign as ad
+from asymdesign import batch, criteria, examples
+from asymdesign.criteria import shapiro
+
+
+def _toy_interval(a, da, b, db, g, dg, gd, dgd):
+    ratio, lo, hi, margin = shapiro.interval(a, da, b, db, g, dg, gd, dgd)
+    return 2.0 * ratio, 2.0 * lo, 2.0 * hi, margin - 0.5 * margin
+
+
+def _toy_ratio(alpha, beta, gamma, gamma_d):
+    return 2.0 * shapiro.ratio(alpha, beta, gamma, gamma_d)
+
+
+TOY = criteria.Criterion(
+    name="toy_double", label="toy (2 x Theorem 1)", short_label="toy",
+    condition="2 gamma < beta*sqrt(alpha)", ratio_text="2 gamma / (beta sqrt(alpha))",
+    title_tex=r"toy: $2\gamma < \beta\sqrt{\alpha}$", ratio=_toy_ratio, interval=_toy_interval)
+
+
+@pytest.fixture
+def toy():
+    criteria.register(TOY)
+    try:
+        yield TOY
+    finally:
+        criteria.unregister(TOY.name)
+
+
+def _systems() -> list[ad.System]:
+    """two_dof(t) at points on both sides of the toy's limit."""
+    return [examples.two_dof(t) for t in (0.01, 0.05, 0.1, 0.15, 0.5)]
+
+
+def test_builtin_registry_order_and_labels() -> None:
+    assert criteria.names()[:2] == ("shapiro", "damping_weighted")
+    assert tuple(ad.METHODS) == criteria.names()
+    assert criteria.get("shapiro").label == "Theorem 1 (shapiro)"
+    assert criteria.labels()["best"] == "best"
+    with pytest.raises(ad.ModelError, match="unknown method 'nope'"):
+        criteria.get("nope")
+    with pytest.raises(ValueError, match="already registered"):
+        criteria.register(criteria.get("shapiro"))
+    with pytest.raises(ValueError, match="identifier"):
+        criteria.Criterion("best", "", "", "", "", "", _toy_ratio, _toy_interval)
+
+
+def test_toy_reaches_certify_and_best(toy) -> None:
+    assert "toy_double" in ad.METHODS
+    for s in _systems():
+        c = ad.certify(s, "toy_double")
+        ref = ad.certify(s, "shapiro")
+        assert c.method == "toy_double"
+        assert c.ratio == 2.0 * ref.ratio
+        if ref.ratio < 0.4:
+            assert c.certified
+        if ref.ratio > 0.6:
+            assert not c.certified
+        if c.certified:
+            assert ref.certified  # weaker than Theorem 1
+        certs = criteria.certificates(s)
+        assert set(certs) == {"shapiro", "damping_weighted", "toy_double"}
+        # the toy never wins "best" (its ratio is twice Theorem 1's)
+        assert ad.certify(s).method != "toy_double"
+
+
+def test_toy_reaches_certify_batch(toy) -> None:
+    systems = _systems()
+    res = ad.certify_batch(*batch.stack_systems(systems), method="toy_double")
+    assert "toy_double" in res.methods
+    for i, s in enumerate(systems):
+        c = ad.certify(s, "toy_double")  # figures agree to rounding (other algorithms)
+        assert res.ratio["toy_double"][i] == pytest.approx(c.ratio, rel=1e-12)
+        assert res.verdict("toy_double")[i] == c.verdict
+        same = criteria.certificate_from_invariants(res.invariants(i), "toy_double", res.rtol)
+        assert res[i] == same  # the batch's verdict is the per-system rule on its figures
+        assert bool(res.certified["toy_double"][i]) is same.certified
+    assert "toy_double" in res.to_dict()["verdict"]
+
+
+def test_toy_reaches_compare_and_sweep(toy) -> None:
+    cmp = ad.compare(examples.two_dof(0.2))
+    assert "toy_double" in cmp.certificates
+    assert "toy_double" in cmp.to_dict()["criteria"]
+    t = np.linspace(0.05, 2.0, 9)
+    r = ad.sweep(lambda t: _stack(t), {"t": t}, parameters=["t"], progress=False)
+    assert "toy_double" in r.ratio
+    for k, tk in enumerate(t):
+        ref = ad.certify(examples.two_dof(float(tk)), "toy_double")
+        assert r.ratio["toy_double"][k] == pytest.approx(ref.ratio, rel=1e-12)
+        assert r.verdict["toy_double"][k] == ref.verdict
+
+
+def _stack(t):
+    return batch.stack_systems([examples.two_dof(float(x)) for x in np.ravel(t)])
+
+
+def test_registry_restored_after_toy() -> None:
+    assert "toy_double" not in ad.METHODS
