@@ -426,13 +426,24 @@ def test_dumps_json_rejects_unserializable(bad: Any) -> None:
 
 
 # ------------------------------------------------------------------------------ layering
-def test_io_imports_no_higher_layer() -> None:
-    tree = ast.parse((ROOT / "src" / "asymdesign" / "io.py").read_text(encoding="utf-8"))
+def _local_imports(path: Path) -> set[str]:
+    tree = ast.parse(path.read_text(encoding="utf-8"))
     modules = set()
     for node in ast.walk(tree):
         if isinstance(node, ast.ImportFrom):
             modules.add(("." * node.level) + (node.module or ""))
         elif isinstance(node, ast.Import):
             modules.update(alias.name for alias in node.names)
-    local = {m for m in modules if m.startswith(".") or m.startswith("asymdesign")}
-    assert local == {".errors", ".system"}
+    return {m for m in modules if m.startswith(".") or m.startswith("asymdesign")}
+
+
+def test_io_imports_no_higher_layer() -> None:
+    """System files (asymdesign.files.systems, re-exported by asymdesign.io) import only
+    errors and system; the whole files package nothing above system and sparse."""
+    files = ROOT / "src" / "asymdesign" / "files"
+    assert _local_imports(files / "systems.py") == {"..errors", "..system"}
+    siblings = {f".{p.stem}" for p in files.glob("*.py")}
+    for path in files.glob("*.py"):
+        assert _local_imports(path) <= {"..errors", "..system", "..sparse"} | siblings, path
+    io = _local_imports(ROOT / "src" / "asymdesign" / "io.py")
+    assert io and all(m.startswith(".files.") for m in io)
