@@ -600,31 +600,10 @@ def _wedge_report(stream: TextIO, study, w0: dict) -> None:
 
 def _grid_option(text: str, declared: Sequence[str]):
     """``NAME=START:STOP:NUM`` (np.linspace) or ``NAME=VALUE`` of ``--grid``."""
-    import numpy as np
+    from .files import parse_range_option
 
-    name, sep, spec = text.partition("=")
-    name = name.strip()
-    usage = f"--grid {text!r}: expected NAME=START:STOP:NUM or NAME=VALUE"
-    if not sep or not name:
-        raise ModelError(usage)
-    if name not in declared:
-        raise ModelError(f"--grid {name}: unknown parameter (declared: {', '.join(declared)})")
-    parts = spec.split(":")
-    try:
-        if len(parts) == 3:
-            start, stop, num = float(parts[0]), float(parts[1]), int(parts[2])
-        elif len(parts) == 1:
-            start = stop = float(parts[0])
-            num = 1
-        else:
-            raise ValueError
-    except ValueError:
-        raise ModelError(usage) from None
-    if not (math.isfinite(start) and math.isfinite(stop)):
-        raise ModelError(f"--grid {name}: START and STOP must be finite")
-    if num < 1:
-        raise ModelError(f"--grid {name}: NUM must be a positive integer (got {num})")
-    return name, np.linspace(start, stop, num)
+    name, rng = parse_range_option(text, declared)
+    return name, rng.axis()
 
 
 def _sweep(args: argparse.Namespace) -> int:

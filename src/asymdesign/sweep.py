@@ -25,14 +25,16 @@ Study files (``asymdesign sweep STUDY``): a derivation study (:mod:`asymdesign.s
 with an optional ``[sweep]`` table, parsed by :func:`load_sweep_study`::
 
     [sweep]
-    s = { start = 0, stop = 4, num = 401 }   # np.linspace(start, stop, num)
+    s = { min = 0, max = 4, num = 401 }      # np.linspace(min, max, num)
     d = [0.5, 1, 2]                          # explicit values (numbers or expression strings)
     c = 0.3                                  # a single value
     exact = true                             # also the spectral abscissa
     method = "best"                          # best | shapiro | damping_weighted
 
 Keys that name a declared parameter are grid axes (so a parameter called ``exact`` or
-``method`` shadows the option); axis order is the table's order.
+``method`` shadows the option); axis order is the table's order. A range may run downwards
+(``min > max``). The old spelling ``{ start = ..., stop = ..., num = ... }`` is still read, with a
+``DeprecationWarning``.
 """
 
 from __future__ import annotations
@@ -56,8 +58,6 @@ __all__ = ["SweepResult", "SweepStudy", "load_sweep_study", "sweep"]
 
 #: Default number of grid points certified per chunk (one ``certify_batch`` call or Dask task).
 DEFAULT_CHUNK_SIZE = 65536
-_SWEEP_OPTIONS = {"exact", "method"}
-_TOP = {"name", "description", "parameters", "system", "derive", "sweep"}
 _DISTRIBUTED_HINT = "install asymdesign[distributed] (pip install 'asymdesign[distributed]')"
 
 
@@ -600,79 +600,25 @@ class SweepStudy:
 def load_sweep_study(path: str | os.PathLike[str]) -> SweepStudy:
     """Parse a sweep study file (schema in the module docstring).
 
+    The file is read by :mod:`asymdesign.files` (:func:`~asymdesign.files.parse_header`,
+    :func:`~asymdesign.files.parse_sweep_section`).
+
     Raises
     ------
     ModelError
         Prefixed with the file name, naming the key (``sweep.s.num``) and its line.
     """
-    from .symbolic.study import load_study
+    from .files import load_file
 
-    return load_study(path, _build_study)
+    return load_file(path, _build_study)
 
 
 def _build_study(loc: Any, data: dict[str, Any]) -> SweepStudy:
-    from .symbolic.study import check_keys, parse_header, table
+    from .files import SHARED_SECTIONS, parse_header, parse_sweep_section, table
+    from .symbolic.study import parametric_system
 
-    symbols, psys = parse_header(loc, data, _TOP)
-    table(loc, data, "derive", False)  # allowed (for `asymdesign derive`), not used here
-    spec = table(loc, data, "sweep", False)
-    grid: dict[str, np.ndarray] = {}
-    exact, method = False, "best"
-    for key, value in spec.items():
-        if key in symbols:
-            grid[key] = _parse_axis(loc, key, value)
-        elif key == "exact":
-            if not isinstance(value, bool):
-                raise loc.error("sweep.exact", "must be true or false", "exact", "sweep")
-            exact = value
-        elif key == "method":
-            if value not in BATCH_METHODS:
-                raise loc.error("sweep.method", f"must be one of {', '.join(BATCH_METHODS)} "
-                                f"(got {value!r})", "method", "sweep")
-            method = value
-        else:
-            check_keys(loc, {key: value}, set(symbols) | _SWEEP_OPTIONS, "sweep", "sweep")
-    return SweepStudy(data.get("name"), data.get("description"), psys, grid, exact, method)
-
-
-def _parse_axis(loc: Any, key: str, value: Any) -> np.ndarray:
-    where = f"sweep.{key}"
-
-    def number(v: Any, at: str) -> float:
-        from .symbolic.study import parse_entry
-
-        expr = parse_entry(loc, v, {}, at, key, "sweep")
-        try:
-            x = float(expr)
-        except (TypeError, ValueError):
-            raise loc.error(at, f"must be a real number (got {expr})", key, "sweep") from None
-        if not math.isfinite(x):
-            raise loc.error(at, "must be finite", key, "sweep")
-        return x
-
-    if isinstance(value, dict):
-        for k in value:  # inline table: the line is the axis key's
-            if k not in ("start", "stop", "num"):
-                raise loc.error(f"{where}.{k}", "unknown key (allowed: num, start, stop)", key,
-                                "sweep")
-        missing = [k for k in ("start", "stop", "num") if k not in value]
-        if missing:
-            raise loc.error(where, f"missing {', '.join(missing)} (an axis is "
-                            "{ start = ..., stop = ..., num = ... })", key, "sweep")
-        num = value["num"]
-        if isinstance(num, bool) or not isinstance(num, int) or num < 1:
-            raise loc.error(f"{where}.num", f"must be a positive integer (got {num!r})", key,
-                            "sweep")
-        axis = np.linspace(number(value["start"], f"{where}.start"),
-                           number(value["stop"], f"{where}.stop"), num)
-    elif isinstance(value, list):
-        if not value:
-            raise loc.error(where, "is an empty list of values", key, "sweep")
-        axis = np.array([number(v, f"{where}[{i}]") for i, v in enumerate(value)])
-    elif isinstance(value, (int, float, str)) and not isinstance(value, bool):
-        axis = np.array([number(value, where)])
-    else:
-        raise loc.error(where, "must be { start = ..., stop = ..., num = ... }, a list of "
-                        f"values or a number (got {type(value).__name__})", key, "sweep")
-    axis.setflags(write=False)
-    return axis
+    header = parse_header(loc, data, SHARED_SECTIONS)
+    section = parse_sweep_section(loc, table(loc, data, "sweep", False), header.symbols,
+                                  methods=BATCH_METHODS)
+    return SweepStudy(header.name, header.description, parametric_system(header), section.grid,
+                      section.exact, section.method)

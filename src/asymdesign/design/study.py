@@ -1,7 +1,8 @@
 """Design studies: a TOML/JSON file naming a design problem (``asymdesign design``).
 
 The file declares parameters and matrices like a derivation study
-(:mod:`asymdesign.symbolic.study`) and a ``[design]`` table::
+(:mod:`asymdesign.symbolic.study`) and a ``[design]`` table, read by
+:func:`asymdesign.files.parse_design_section`::
 
     [design]
     problem = "max_parameter"     # max_parameter | max_asymmetry | min_damping | nonlinear
@@ -22,6 +23,10 @@ Problems:
     ``M``, ``Kp`` constant, ``Kd`` affine in the parameters: the cheapest certified damping.
 ``nonlinear``
     Any parametrization: CasADi + IPOPT from several starts (``n_starts``, ``seed``).
+
+The linear objective and constraints of ``max_parameter`` and ``min_damping`` are compiled when
+the study is built (:func:`design_study`, at load time): a nonlinear or constant objective is an
+error of the file, before anything runs.
 """
 
 from __future__ import annotations
@@ -36,22 +41,31 @@ import sympy as sp
 
 from ..criteria import METHODS
 from ..errors import ModelError
+from ..files import DesignSection, Located, load_file, parse_design_section, parse_header, table
 from ..symbolic.parametric import ParametricSystem
-from ..symbolic.study import Located, check_keys, load_study, parse_entry, parse_header
-from ..symbolic.study import table as sub_table
+from ..symbolic.study import parametric_system
 from .family import AffineFamily, LinearConstraints, affine_parts
 from .result import DesignResult
 
-__all__ = ["PROBLEMS", "DesignStudy", "load_design_study", "run_design_study"]
+__all__ = ["PROBLEMS", "DesignStudy", "LinearProgram", "design_study", "load_design_study",
+           "run_design_study"]
 
 PROBLEMS = ("max_parameter", "max_asymmetry", "min_damping", "nonlinear")
-_TOP = {"name", "description", "parameters", "system", "design"}
-_DESIGN = {"problem", "method", "objective", "bounds", "constraints", "exact", "n_starts", "seed"}
+_LINEAR = ("max_parameter", "min_damping")
+
+
+@dataclass(frozen=True)
+class LinearProgram:
+    """A compiled linear objective ``c^T x + const`` and linear constraints (and bounds)."""
+
+    c: np.ndarray
+    const: float
+    constraints: LinearConstraints
 
 
 @dataclass(frozen=True)
 class DesignStudy:
-    """A parsed design study."""
+    """A parsed design study (``program``: the compiled linear objective, when linear)."""
 
     name: str | None
     description: str | None
@@ -64,86 +78,49 @@ class DesignStudy:
     exact: bool = True
     n_starts: int = 5
     seed: int = 0
+    program: LinearProgram | None = field(default=None, repr=False, compare=False)
 
 
 def load_design_study(path: str | os.PathLike[str]) -> DesignStudy:
     """Parse a design study file (schema in the module docstring); ModelError naming the key."""
-    return load_study(path, _build)
+    return load_file(path, _build)
+
+
+def design_study(system: ParametricSystem, section: DesignSection, *, name: str | None = None,
+                 description: str | None = None, where: str = "design") -> DesignStudy:
+    """A :class:`DesignStudy` of ``system`` from a parsed ``[design]`` section.
+
+    The objective and constraints of the linear problems are compiled here.
+
+    Parameters
+    ----------
+    system : ParametricSystem
+        Its parameters are the design variables.
+    section : asymdesign.files.DesignSection
+    name, description : str, optional
+    where : str
+        Key path of the section, for messages (``design`` or ``analysis[2]``).
+
+    Raises
+    ------
+    ModelError
+        A nonlinear objective or constraint of a linear problem, or an objective that does not
+        depend on the parameters.
+    """
+    study = DesignStudy(name, description, system, section.problem, section.method,
+                        section.objective, dict(section.bounds), section.constraints,
+                        section.exact, section.n_starts, section.seed)
+    if study.problem in _LINEAR:
+        study = dataclasses.replace(study, program=_compile(study, where))
+    return study
 
 
 def _build(loc: Located, data: dict[str, Any]) -> DesignStudy:
-    symbols, psys = parse_header(loc, data, _TOP, allow_no_parameters=True)
-    spec = sub_table(loc, data, "design", True)
-    check_keys(loc, spec, _DESIGN, "design", "design")
-
-    def err(key: str, why: str) -> ModelError:
-        return loc.error(f"design.{key}", why, key, "design")
-
-    problem = spec.get("problem")
-    if problem not in PROBLEMS:
-        raise err("problem", f"must be one of {', '.join(PROBLEMS)} (got {problem!r})")
-    method = spec.get("method", "damping_weighted")
-    if method not in METHODS:
-        raise err("method", f"must be one of {', '.join(METHODS)} (got {method!r})")
-    objective = None
-    if problem != "max_asymmetry":
-        if "objective" not in spec:
-            raise err("objective", "is required for this problem")
-        objective = parse_entry(loc, spec["objective"], symbols, "design.objective",
-                                "objective", "design")
-    elif symbols:
-        raise loc.error("parameters", "max_asymmetry takes a numeric system: declare no "
-                        "parameters", "parameters")
-    bounds = _bounds(loc, spec.get("bounds", {}), symbols)
-    constraints = _constraints(loc, spec.get("constraints", []), symbols)
-    exact = spec.get("exact", True)
-    if not isinstance(exact, bool):
-        raise err("exact", "must be true or false")
-    n_starts, seed = spec.get("n_starts", 5), spec.get("seed", 0)
-    for key, val, lo in (("n_starts", n_starts, 1), ("seed", seed, 0)):
-        if isinstance(val, bool) or not isinstance(val, int) or val < lo:
-            raise err(key, f"must be an integer >= {lo}")
-    return DesignStudy(data.get("name"), data.get("description"), psys, problem, method,
-                       objective, bounds, constraints, exact, n_starts, seed)
-
-
-def _bounds(loc: Located, spec: Any, symbols: dict[str, sp.Symbol]) -> dict[str, tuple]:
-    if not isinstance(spec, dict):
-        raise loc.error("design.bounds", "must be a table { name = [lo, hi] }", "bounds",
-                        "design")
-    out = {}
-    for name, pair in spec.items():
-        where = f"design.bounds.{name}"
-        if name not in symbols:
-            raise loc.error(where, "unknown parameter", name, "design")
-        if not isinstance(pair, list) or len(pair) != 2:
-            raise loc.error(where, "must be [lo, hi]", name, "design")
-        lo, hi = (float(parse_entry(loc, v, {}, f"{where}[{i}]", name, "design"))
-                  for i, v in enumerate(pair))
-        if not lo < hi:
-            raise loc.error(where, f"is empty ({lo} >= {hi})", name, "design")
-        out[name] = (lo, hi)
-    return out
-
-
-def _constraints(loc: Located, spec: Any, symbols: dict[str, sp.Symbol]) -> tuple[sp.Expr, ...]:
-    if not isinstance(spec, list) or not all(isinstance(c, str) for c in spec):
-        raise loc.error("design.constraints", 'must be a list of strings like "s <= 3"',
-                        "constraints", "design")
-    out = []
-    for i, text in enumerate(spec):
-        where = f"design.constraints[{i}]"
-        for op in ("<=", ">="):
-            if text.count(op) == 1 and text.count("<") + text.count(">") == 1:
-                lhs, rhs = text.split(op)
-                left = parse_entry(loc, lhs, symbols, where, "constraints", "design")
-                right = parse_entry(loc, rhs, symbols, where, "constraints", "design")
-                out.append(sp.expand(left - right if op == "<=" else right - left))
-                break
-        else:
-            raise loc.error(where, f"{text!r} must be one inequality 'lhs <= rhs' or "
-                            "'lhs >= rhs'", "constraints", "design")
-    return tuple(out)
+    header = parse_header(loc, data, ("design",), allow_no_parameters=True)
+    section = parse_design_section(loc, table(loc, data, "design", True), header.symbols,
+                                   problems=PROBLEMS, methods=METHODS)
+    return design_study(parametric_system(header, loc), section, name=header.name,
+                        description=header.description)
 
 
 # ------------------------------------------------------------------------------ running
@@ -164,18 +141,29 @@ def _linear(expr: sp.Expr, params: tuple[sp.Symbol, ...], what: str) -> tuple[np
     return coeffs, const
 
 
-def _linear_constraints(study: DesignStudy, params: tuple[sp.Symbol, ...]) -> LinearConstraints:
+def _linear_constraints(study: DesignStudy, params: tuple[sp.Symbol, ...],
+                        where: str = "design") -> LinearConstraints:
     names = [p.name for p in params]
     lower = [study.bounds.get(nm, (None, None))[0] for nm in names]
     upper = [study.bounds.get(nm, (None, None))[1] for nm in names]
     rows, rhs = [], []
     for i, g in enumerate(study.constraints):
-        a, c = _linear(g, params, f"design.constraints[{i}]")
+        a, c = _linear(g, params, f"{where}.constraints[{i}]")
         rows.append(a)
         rhs.append(-c)
     A = np.array(rows) if rows else None
     b = np.array(rhs) if rows else None
     return LinearConstraints(A, b, lower, upper)
+
+
+def _compile(study: DesignStudy, where: str = "design") -> LinearProgram:
+    """The linear objective and constraints of a linear problem (ModelError otherwise)."""
+    params = study.system.params
+    c, const = _linear(study.objective, params, f"{where}.objective")
+    if not np.any(c):
+        raise ModelError(f"{where}.objective {study.objective} does not depend on the "
+                         "parameters")
+    return LinearProgram(c, const, _linear_constraints(study, params, where))
 
 
 def run_design_study(study: DesignStudy) -> DesignResult:
@@ -194,10 +182,8 @@ def run_design_study(study: DesignStudy) -> DesignResult:
                                           constraints=list(study.constraints) or None,
                                           n_starts=study.n_starts, seed=study.seed,
                                           exact=study.exact)
-    c, const = _linear(study.objective, params, "design.objective")
-    if not np.any(c):
-        raise ModelError(f"design.objective {study.objective} does not depend on the parameters")
-    cons = _linear_constraints(study, params)
+    program = study.program if study.program is not None else _compile(study)
+    c, const, cons = program.c, program.const, program.constraints
     if study.problem == "max_parameter":
         family = AffineFamily.from_parametric(psys)
         res = convex.max_parameter(family, c, cons, method=study.method, exact=study.exact)
