@@ -62,13 +62,12 @@ from __future__ import annotations
 
 import math
 import os
-import re
 from dataclasses import dataclass, field
 from typing import Any
 
 from ..errors import ModelError
 from ..exact import Comparison, compare
-from ..io import key_line, read_table
+from ..files import Located, check_keys, line_error, load_file, number, numbers, string, type_name
 from .contact import (
     MATERIALS,
     HertzLinearContact,
@@ -97,81 +96,6 @@ _LAW_KEYS = {
     "hertz_walton": {"tip", "surface", "surface_radius", "E_star", "G_star"},
 }
 _LAW_SPECIFIC = set().union(*_LAW_KEYS.values())
-
-
-# ---------------------------------------------------------------------------------------------
-# locating keys (the pattern of asymdesign.symbolic.study.Located, extended to [[arrays]])
-# ---------------------------------------------------------------------------------------------
-class _Lines:
-    """Finds the line of a key: top level, in a ``[section]``, or in the k-th ``[[block]]``."""
-
-    def __init__(self, text: str):
-        self.text = text
-        self.lines = text.splitlines()
-
-    def key(self, key: str, section: str | None = None) -> int | None:
-        return key_line(self.text, key, section)
-
-    def block(self, header: str, index: int, key: str | None = None) -> int | None:
-        """Line of ``key`` inside the ``index``-th ``[[header]]`` (its header line if absent)."""
-        head = re.compile(rf"^\s*\[\[\s*{re.escape(header)}\s*\]\]")
-        starts = [i for i, ln in enumerate(self.lines) if head.match(ln)]
-        if index >= len(starts):  # inline arrays of tables: best effort
-            return self.key(key) if key else self.key(header.split(".")[-1])
-        start = starts[index]
-        if key is None:
-            return start + 1
-        pat = re.compile(rf"^\s*\"?{re.escape(key)}\"?\s*=")
-        for i in range(start + 1, len(self.lines)):
-            if self.lines[i].lstrip().startswith("["):
-                break
-            if pat.match(self.lines[i]):
-                return i + 1
-        return start + 1
-
-    @staticmethod
-    def error(path: str, why: str, line: int | None) -> ModelError:
-        at = f" (line {line})" if line else ""
-        return ModelError(f"{path}{at}: {why}")
-
-
-def _check_keys(mapping: dict[str, Any], allowed: set[str], path: str, line_of) -> None:
-    for key in mapping:
-        if key not in allowed:
-            where = f"{path}.{key}" if path else key
-            raise _Lines.error(where, f"unknown key (allowed: {', '.join(sorted(allowed))})",
-                               line_of(key))
-
-
-def _type_name(value: Any) -> str:
-    return {bool: "boolean", str: "string", list: "array", dict: "table"}.get(
-        type(value), type(value).__name__)
-
-
-def _number(value: Any, where: str, line: int | None, *, positive: bool = False,
-            nonneg: bool = False, allow_inf: bool = False) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float):
-        raise _Lines.error(where, f"must be a number (got {_type_name(value)})", line)
-    v = float(value)
-    if math.isnan(v) or (math.isinf(v) and not (allow_inf and v > 0)):
-        raise _Lines.error(where, f"must be finite (got {v})", line)
-    if positive and v <= 0:
-        raise _Lines.error(where, f"must be positive (got {v:g})", line)
-    if nonneg and v < 0:
-        raise _Lines.error(where, f"must be non-negative (got {v:g})", line)
-    return v
-
-
-def _pair(value: Any, where: str, line: int | None, size: int = 2) -> tuple[float, ...]:
-    if not isinstance(value, list) or len(value) != size:
-        raise _Lines.error(where, f"must be an array of {size} numbers", line)
-    return tuple(_number(v, f"{where}[{i}]", line) for i, v in enumerate(value))
-
-
-def _string(value: Any, where: str, line: int | None) -> str:
-    if not isinstance(value, str):
-        raise _Lines.error(where, f"must be a string (got {_type_name(value)})", line)
-    return value
 
 
 # ---------------------------------------------------------------------------------------------
@@ -238,11 +162,7 @@ def load_grasp_study(path: str | os.PathLike[str]) -> GraspStudy:
         ``"<file>: <key path> (line N): <why>"`` for an invalid file.
     """
     where = os.fspath(path)
-    data, text = read_table(path)
-    try:
-        return _build(_Lines(text), data, where)
-    except ModelError as exc:
-        raise ModelError(f"{where}: {exc}") from None
+    return load_file(path, lambda loc, data: _build(loc, data, where))
 
 
 def run_grasp_study(study: GraspStudy, *, check_jacobian: bool = True) -> GraspAnalysis:
@@ -262,58 +182,58 @@ def run_grasp_study(study: GraspStudy, *, check_jacobian: bool = True) -> GraspA
     return GraspAnalysis(study, grasp, comparison)
 
 
-def _build(lines: _Lines, data: dict[str, Any], source: str) -> GraspStudy:
+def _build(lines: Located, data: dict[str, Any], source: str) -> GraspStudy:
     if {"M", "Kd", "Kp"} <= set(data):
         raise ModelError("this is a system file (keys M, Kd, Kp), not a grasp description: "
                          "use `asymdesign certify` on it")
-    _check_keys(data, _TOP, "", lines.key)
+    check_keys(lines, data, _TOP, "", line_of=lines.line)
     for key in ("name", "description"):
         if key in data:
-            _string(data[key], key, lines.key(key))
+            string(data[key], key, lines.line(key))
     load = (0.0, 0.0, 0.0)
     if "load" in data:
-        load = _pair(data["load"], "load", lines.key("load"), 3)
+        load = numbers(data["load"], "load", lines.line("load"), 3)
     rfc = data.get("require_force_closure", True)
     if not isinstance(rfc, bool):
-        raise _Lines.error("require_force_closure", "must be true or false",
-                           lines.key("require_force_closure"))
+        raise line_error("require_force_closure", "must be true or false",
+                           lines.line("require_force_closure"))
     obj = _object(lines, data)
     defaults = data.get("defaults", {})
     if not isinstance(defaults, dict):
-        raise _Lines.error("defaults", "must be a table", lines.key("defaults"))
-    _check_keys(defaults, _DEFAULTS, "defaults", lambda k: lines.key(k, "defaults"))
+        raise line_error("defaults", "must be a table", lines.line("defaults"))
+    check_keys(lines, defaults, _DEFAULTS, "defaults", line_of=lambda k: lines.line(k, "defaults"))
     contacts = data.get("contacts")
     if contacts is None:
         raise ModelError("contacts: missing (give one or more [[contacts]] tables)")
     if not isinstance(contacts, list) or not contacts or \
             not all(isinstance(c, dict) for c in contacts):
-        raise _Lines.error("contacts", "must be one or more [[contacts]] tables",
-                           lines.key("contacts"))
+        raise line_error("contacts", "must be one or more [[contacts]] tables",
+                           lines.line("contacts"))
     parsed = tuple(_contact(lines, obj, k, spec, defaults) for k, spec in enumerate(contacts))
     return GraspStudy(data.get("name"), data.get("description"), obj, parsed, load, rfc, source)
 
 
-def _object(lines: _Lines, data: dict[str, Any]) -> GraspObject:
+def _object(lines: Located, data: dict[str, Any]) -> GraspObject:
     spec = data.get("object")
     if spec is None:
         raise ModelError("object: missing table [object]")
     if not isinstance(spec, dict):
-        raise _Lines.error("object", "must be a table", lines.key("object"))
+        raise line_error("object", "must be a table", lines.line("object"))
 
     def line(k):
-        return lines.key(k, "object")
+        return lines.line(k, "object")
 
-    _check_keys(spec, _OBJECT, "object", line)
+    check_keys(lines, spec, _OBJECT, "object", line_of=line)
     for key in ("mass", "inertia"):
         if key not in spec:
-            raise _Lines.error(f"object.{key}", "missing required key", lines.key("object"))
-    mass = _number(spec["mass"], "object.mass", line("mass"), positive=True)
-    inertia = _number(spec["inertia"], "object.inertia", line("inertia"), positive=True)
+            raise line_error(f"object.{key}", "missing required key", lines.line("object"))
+    mass = number(spec["mass"], "object.mass", line("mass"), positive=True)
+    inertia = number(spec["inertia"], "object.inertia", line("inertia"), positive=True)
     faces_spec = spec.get("faces")
     if not isinstance(faces_spec, list) or not faces_spec or \
             not all(isinstance(f, dict) for f in faces_spec):
-        raise _Lines.error("object.faces", "missing or invalid: give one or more "
-                           "[[object.faces]] tables", lines.key("object"))
+        raise line_error("object.faces", "missing or invalid: give one or more "
+                           "[[object.faces]] tables", lines.line("object"))
     faces = []
     names: set[str] = set()
     for k, f in enumerate(faces_spec):
@@ -321,54 +241,54 @@ def _object(lines: _Lines, data: dict[str, Any]) -> GraspObject:
     return GraspObject(mass, inertia, tuple(faces), name=str(data.get("name") or ""))
 
 
-def _face(lines: _Lines, k: int, spec: dict[str, Any], names: set[str]) -> Segment | Arc:
+def _face(lines: Located, k: int, spec: dict[str, Any], names: set[str]) -> Segment | Arc:
     base = f"object.faces[{k}]"
 
     def line(key=None):
-        return lines.block("object.faces", k, key)
+        return lines.block_line("object.faces", k, key)
 
-    _check_keys(spec, _FACE, base, line)
-    name = _string(spec.get("name", ""), f"{base}.name", line("name"))
+    check_keys(lines, spec, _FACE, base, line_of=line)
+    name = string(spec.get("name", ""), f"{base}.name", line("name"))
     if name:
         if name in names:
-            raise _Lines.error(f"{base}.name", f"duplicate face name {name!r}", line("name"))
+            raise line_error(f"{base}.name", f"duplicate face name {name!r}", line("name"))
         names.add(name)
     if "kind" not in spec:
-        raise _Lines.error(f"{base}.kind", 'missing required key ("arc" or "segment")', line())
+        raise line_error(f"{base}.kind", 'missing required key ("arc" or "segment")', line())
     kind = spec["kind"]
     if kind not in _FACE_KEYS:
-        raise _Lines.error(f"{base}.kind", f'must be "arc" or "segment" (got {kind!r})',
+        raise line_error(f"{base}.kind", f'must be "arc" or "segment" (got {kind!r})',
                            line("kind"))
     for key in spec:
         if key not in _FACE_KEYS[kind] | {"name", "kind"}:
-            raise _Lines.error(f"{base}.{key}", f"not a key of a {kind} face (allowed: "
+            raise line_error(f"{base}.{key}", f"not a key of a {kind} face (allowed: "
                                f"{', '.join(sorted(_FACE_KEYS[kind]))})", line(key))
     for key in sorted(_FACE_KEYS[kind]):
         if key not in spec:
-            raise _Lines.error(f"{base}.{key}", f"missing required key of a {kind} face",
+            raise line_error(f"{base}.{key}", f"missing required key of a {kind} face",
                                line())
     try:
         if kind == "segment":
-            return Segment(_pair(spec["start"], f"{base}.start", line("start")),
-                           _pair(spec["end"], f"{base}.end", line("end")), name)
-        a0 = _number(spec["start_deg"], f"{base}.start_deg", line("start_deg"))
-        a1 = _number(spec["end_deg"], f"{base}.end_deg", line("end_deg"))
+            return Segment(numbers(spec["start"], f"{base}.start", line("start")),
+                           numbers(spec["end"], f"{base}.end", line("end")), name)
+        a0 = number(spec["start_deg"], f"{base}.start_deg", line("start_deg"))
+        a1 = number(spec["end_deg"], f"{base}.end_deg", line("end_deg"))
         if not a0 < a1 <= a0 + 360.0:
-            raise _Lines.error(f"{base}.end_deg", f"need start_deg < end_deg <= start_deg + 360 "
+            raise line_error(f"{base}.end_deg", f"need start_deg < end_deg <= start_deg + 360 "
                                f"(got {a0:g}, {a1:g})", line("end_deg"))
-        return Arc(_pair(spec["center"], f"{base}.center", line("center")),
-                   _number(spec["radius"], f"{base}.radius", line("radius"), positive=True),
+        return Arc(numbers(spec["center"], f"{base}.center", line("center")),
+                   number(spec["radius"], f"{base}.radius", line("radius"), positive=True),
                    math.radians(a0), math.radians(a1), name)
     except ModelError as exc:
         if str(exc).startswith(base):
             raise
-        raise _Lines.error(base, str(exc), line()) from None
+        raise line_error(base, str(exc), line()) from None
 
 
 class _ContactSource:
     """Values of one contact, each from the contact's table or from ``[defaults]``."""
 
-    def __init__(self, lines: _Lines, k: int, spec: dict[str, Any], defaults: dict[str, Any]):
+    def __init__(self, lines: Located, k: int, spec: dict[str, Any], defaults: dict[str, Any]):
         self.lines, self.k, self.spec, self.defaults = lines, k, spec, defaults
         self.base = f"contacts[{k}]"
 
@@ -377,12 +297,12 @@ class _ContactSource:
 
     def where(self, key: str) -> tuple[str, int | None]:
         if key in self.spec or key not in self.defaults:
-            return f"{self.base}.{key}", self.lines.block("contacts", self.k, key)
-        return f"defaults.{key}", self.lines.key(key, "defaults")
+            return f"{self.base}.{key}", self.lines.block_line("contacts", self.k, key)
+        return f"defaults.{key}", self.lines.line(key, "defaults")
 
     def error(self, key: str, why: str) -> ModelError:
         path, line = self.where(key)
-        return _Lines.error(path, why, line)
+        return line_error(path, why, line)
 
     def raw(self, key: str) -> Any:
         if key in self.spec:
@@ -392,23 +312,24 @@ class _ContactSource:
         raise self.error(key, "missing required key")
 
     def number(self, key: str, **kw: Any) -> float:
-        return _number(self.raw(key), *self.where(key), **kw)
+        return number(self.raw(key), *self.where(key), **kw)
 
     def material(self, key: str):
         name = self.raw(key)
         if not isinstance(name, str):
-            raise self.error(key, f"must be a material name (got {_type_name(name)})")
+            raise self.error(key, f"must be a material name (got {type_name(name)})")
         if name not in MATERIALS:
             raise self.error(key, f"unknown material {name!r} (known: "
                              f"{', '.join(sorted(MATERIALS))})")
         return MATERIALS[name]
 
 
-def _contact(lines: _Lines, obj: GraspObject, k: int, spec: dict[str, Any],
+def _contact(lines: Located, obj: GraspObject, k: int, spec: dict[str, Any],
              defaults: dict[str, Any]) -> FingerContact:
     src = _ContactSource(lines, k, spec, defaults)
-    _check_keys(spec, _CONTACT, src.base, lambda key: lines.block("contacts", k, key))
-    name = _string(spec.get("name", ""), f"{src.base}.name", src.where("name")[1])
+    check_keys(lines, spec, _CONTACT, src.base,
+               line_of=lambda key: lines.block_line("contacts", k, key))
+    name = string(spec.get("name", ""), f"{src.base}.name", src.where("name")[1])
 
     # face and position
     face_key = src.raw("face")
