@@ -89,6 +89,7 @@ from .files import (
     Located,
     check_keys,
     dumps_json,
+    format_number,
     load_file,
     parse_header,
     parse_parameters,
@@ -413,15 +414,7 @@ def _csv_cell(v: Any) -> Any:
     return v
 
 
-def _g(x: Any, digits: int = 6) -> str:
-    if x is None:
-        return "-"
-    x = float(x)
-    if math.isnan(x):
-        return "nan"
-    if math.isinf(x):
-        return "inf" if x > 0 else "-inf"
-    return f"{x:.{digits}g}"
+_g = format_number  # ``f"{x:.6g}"`` with -, nan, inf (asymdesign.files.values)
 
 
 def _pct(x: float | None) -> str:

@@ -1,16 +1,9 @@
 """The header shared by parametric files: ``name``, ``description``, ``[parameters]``, ``[system]``.
 
-Derivation, sweep, design and full study files all start the same way::
-
-    name = "two_dof"                      # optional
-    description = "..."                   # optional
-    [parameters]
-    s = {}                                # real (the default)
-    k = { positive = true }               # positive / nonnegative / real
-    [system]                              # numbers or expression strings
-    M  = [[1, 0], [0, 2]]
-    Kd = [["2/5", "1/10"], ["1/10", "3/10"]]
-    Kp = [[3, "s - 1/2"], ["-s - 1/2", 2]]
+Derivation, sweep, design and full study files all start the same way: optional ``name`` and
+``description`` strings, a ``[parameters]`` table of assumption tables (``k = { positive = true
+}``) and a ``[system]`` table of the matrices ``M``, ``Kd``, ``Kp`` (numbers or expression
+strings; the schema is in :mod:`asymdesign.symbolic.study`).
 
 :func:`parse_header` validates it and returns a :class:`Header` of SymPy symbols and matrices;
 the caller builds the :class:`~asymdesign.symbolic.ParametricSystem` (a higher layer). Each
