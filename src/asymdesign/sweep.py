@@ -620,5 +620,5 @@ def _build_study(loc: Any, data: dict[str, Any]) -> SweepStudy:
     header = parse_header(loc, data, SHARED_SECTIONS)
     section = parse_sweep_section(loc, table(loc, data, "sweep", False), header.symbols,
                                   methods=BATCH_METHODS)
-    return SweepStudy(header.name, header.description, parametric_system(header), section.grid,
+    return SweepStudy(header.name, header.description, parametric_system(header, loc), section.grid,
                       section.exact, section.method)
