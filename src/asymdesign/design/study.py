@@ -56,11 +56,13 @@ _LINEAR = ("max_parameter", "min_damping")
 
 @dataclass(frozen=True)
 class LinearProgram:
-    """A compiled linear objective ``c^T x + const`` and linear constraints (and bounds)."""
+    """A compiled linear objective ``c^T x + const`` and linear constraints (and bounds);
+    ``source`` is what it was compiled from (:func:`_source`)."""
 
     c: np.ndarray
     const: float
     constraints: LinearConstraints
+    source: tuple[Any, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -163,7 +165,13 @@ def _compile(study: DesignStudy, where: str = "design") -> LinearProgram:
     if not np.any(c):
         raise ModelError(f"{where}.objective {study.objective} does not depend on the "
                          "parameters")
-    return LinearProgram(c, const, _linear_constraints(study, params, where))
+    return LinearProgram(c, const, _linear_constraints(study, params, where), _source(study))
+
+
+def _source(study: DesignStudy) -> tuple[Any, ...]:
+    """The parts of a study its linear program is compiled from."""
+    return (study.objective, study.constraints, tuple(sorted(study.bounds.items())),
+            tuple(study.system.params))
 
 
 def run_design_study(study: DesignStudy) -> DesignResult:
@@ -182,7 +190,9 @@ def run_design_study(study: DesignStudy) -> DesignResult:
                                           constraints=list(study.constraints) or None,
                                           n_starts=study.n_starts, seed=study.seed,
                                           exact=study.exact)
-    program = study.program if study.program is not None else _compile(study)
+    program = study.program
+    if program is None or program.source != _source(study):  # built directly, or replaced
+        program = _compile(study)
     c, const, cons = program.c, program.const, program.constraints
     if study.problem == "max_parameter":
         family = AffineFamily.from_parametric(psys)

@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 import sympy as sp
 
+from ..errors import ModelError
 from .expressions import parse_entry
 from .locate import Located, check_keys
 from .ranges import parse_range
@@ -23,6 +24,7 @@ from .values import real
 __all__ = [
     "DERIVE_KEYS",
     "DESIGN_KEYS",
+    "SWEEP_OPTIONS",
     "DeriveSection",
     "DesignSection",
     "SweepSection",
@@ -150,8 +152,8 @@ def parse_design_section(loc: Located, spec: Mapping[str, Any],
     problems : sequence of str
         The design problems.
     methods : sequence of str
-        The criteria a design may be certified by (default the first... of ``methods`` is
-        not used: the default criterion is ``damping_weighted``).
+        The criteria a design may be certified by (``method``, default
+        ``"damping_weighted"``).
     path, section : str
         Key path prefix of messages, and where lines are looked up.
     no_objective : sequence of str
@@ -168,7 +170,7 @@ def parse_design_section(loc: Located, spec: Mapping[str, Any],
     """
     check_keys(loc, spec, DESIGN_KEYS, path, section)
 
-    def err(key: str, why: str) -> Exception:
+    def err(key: str, why: str) -> ModelError:
         return loc.error(f"{path}.{key}", why, key, section)
 
     problem = spec.get("problem")
