@@ -21,7 +21,7 @@ from asymdesign.criteria import InputError
 from asymdesign.design import AffineFamily, LinearConstraints, back_off, convex, verify
 from asymdesign.design.convex import max_asymmetry, max_parameter, min_damping
 from asymdesign.design.family import formation_error
-from asymdesign.symbolic.exact_arith import ExactSystem, hurwitz_exact
+from asymdesign.rational import ExactSystem, hurwitz_exact
 
 I2 = np.eye(2)
 J = np.array([[0.0, 1.0], [-1.0, 0.0]])

@@ -18,7 +18,7 @@ import asymdesign as ad
 from _systems import random_system
 from asymdesign.criteria import certificates
 from asymdesign.errors import ModelError
-from asymdesign.symbolic.exact_arith import (
+from asymdesign.rational import (
     ExactCertificate,
     ExactStability,
     ExactSystem,

@@ -24,7 +24,7 @@ import sympy
 
 import asymdesign as ad
 from asymdesign.criteria import InputError, decay_rate, min_damping_scale
-from asymdesign.symbolic.exact_arith import ExactStability, hurwitz_exact
+from asymdesign.rational import ExactStability, hurwitz_exact
 
 METHODS = ("shapiro", "damping_weighted", "best")
 U = 2.0**-1074  # smallest positive subnormal

@@ -30,7 +30,7 @@ path (``n >= 500``, block diagonal with hidden structure) and the proved bounds 
 The judge of every *certified* case is an exact rational Routh–Hurwitz test of
 ``det(l^2 M + l Kd + Kp)`` written here (floats are exact dyadic rationals; any real ``M``, so
 an asymmetric mass is judged as entered), cross-checked against
-``asymdesign.symbolic.exact_arith.hurwitz_exact`` and against mpmath eigenvalues (exactly
+``asymdesign.rational.hurwitz_exact`` and against mpmath eigenvalues (exactly
 equilibrated, two precisions that must agree). Only certified cases are judged (that is where
 soundness matters); each test also asserts it is not vacuous (enough certified cases, and
 near-boundary cases on both sides). A ``ModelError`` or an item marked invalid counts as "not
@@ -59,8 +59,8 @@ import scipy.sparse as sp
 import asymdesign as ad
 from asymdesign.criteria import InputError, decay_rate
 from asymdesign.design import AffineFamily, certify_polytope
+from asymdesign.rational import hurwitz_exact
 from asymdesign.rigorous import lambda_min_lower_bound, lambda_min_lower_bound_2x2
-from asymdesign.symbolic.exact_arith import hurwitz_exact
 
 pytestmark = pytest.mark.filterwarnings("ignore::RuntimeWarning",
                                         "ignore::scipy.linalg.LinAlgWarning")
