@@ -79,7 +79,7 @@ from .criteria import (
     charge_input_error,
     invariants,
 )
-from .errors import ModelError
+from .errors import ItemError, ModelError
 from .rigorous import (
     UNDERFLOW_FLOOR,
     batched_cholesky,
@@ -110,19 +110,6 @@ STATUS_TEXT: dict[int, str] = {
 _BLOCK = 16384  # items per internal block (measured fastest: the temporaries stay in cache)
 _SOA_MAX_N = 12  # structure-of-arrays triangular solves up to this size, LAPACK solve above
 _SUBNORMAL = 2.0 ** -1074
-
-
-class ItemError(ModelError):
-    """A ModelError about item ``index`` of a stack (``None``: a shared matrix).
-
-    ``detail`` is the message without the item label (``"Kd is not positive definite ..."``),
-    for callers that name the item differently (a grid point).
-    """
-
-    def __init__(self, message: str, index: int | None, detail: str):
-        super().__init__(message)
-        self.index = index
-        self.detail = detail
 
 
 def _item_error(key: str, index: int, stacked: bool, reason: str) -> ItemError:

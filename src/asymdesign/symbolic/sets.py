@@ -26,6 +26,8 @@ import numpy as np
 import sympy as sp
 from scipy.optimize import brentq
 
+from ..errors import NonPolynomialError
+
 __all__ = ["NonPolynomialError", "ParameterSet", "solve_inequalities"]
 
 _DPS = 50
@@ -110,10 +112,6 @@ def _interval_list(s: sp.Set) -> list[sp.Interval]:
 
 class _NotPolynomial(Exception):
     pass
-
-
-class NonPolynomialError(ValueError):
-    """Non-polynomial conditions on an unbounded domain: the grid fallback needs finite ends."""
 
 
 def _num_den(expr: sp.Expr, x: sp.Symbol) -> tuple[sp.Poly, sp.Poly]:
