@@ -7,8 +7,9 @@
 * :func:`plot_eigenvalue_loci`: eigenvalues in the complex plane as a parameter varies.
 * :func:`plot_hierarchy`: which method certifies what (bands over one parameter, or a categorical
   map over two).
-* :func:`plot_wedge` / :func:`wedge_margins`: the wedge grasp study
-  (:func:`asymdesign.grasp.wedge.wedge_study`).
+* :func:`plot_wedge_margins` / :func:`wedge_margins`: the wedge grasp study
+  (:func:`asymdesign.grasp.wedge.wedge_study`); :func:`plot_wedge` is its deprecated alias that
+  returns the Figure.
 * :func:`save`: write a figure as PNG, SVG or PDF, chosen by the file's extension.
 
 Conventions
@@ -16,9 +17,9 @@ Conventions
 Axes and figures
     Every chart draws into ``ax`` when one is given; otherwise it creates a new
     :class:`matplotlib.figure.Figure` (constrained layout, no pyplot, so it works headless and
-    leaves pyplot's global state alone). The charts return the :class:`~matplotlib.axes.Axes`
-    they drew into (the figure is ``ax.figure``); only :func:`plot_wedge` returns its Figure, as
-    it always has (the ``asymdesign grasp wedge --plot`` command relies on it).
+    leaves pyplot's global state alone). Every chart returns the :class:`~matplotlib.axes.Axes`
+    it drew into (the figure is ``ax.figure``). The deprecated :func:`plot_wedge` alone still
+    returns its Figure, as it always has; use :func:`plot_wedge_margins` and ``ax.figure``.
 Sweep results
     The ``plot_sweep_*`` wrappers and :func:`plot_hierarchy` read a sweep result by duck typing:
     anything with the attributes of :class:`asymdesign.sweep.SweepResult` (``parameters``,
@@ -43,7 +44,7 @@ import os
 import warnings
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -51,6 +52,10 @@ from .criteria import METHODS
 from .errors import ModelError
 from .exact import eigenvalues
 from .system import System
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
 
 __all__ = [
     "BUG_LABEL",
@@ -63,6 +68,7 @@ __all__ = [
     "plot_sweep_margin",
     "plot_sweep_stability_chart",
     "plot_wedge",
+    "plot_wedge_margins",
     "save",
     "wedge_margins",
 ]
@@ -81,7 +87,7 @@ _RATIO_TEXT = {"shapiro": "gamma / (beta sqrt(alpha))", "damping_weighted": "gam
 _EXACT_COLOUR = "tab:red"
 _BUG_STYLE = {"marker": "x", "color": "red", "markersize": 9, "markeredgewidth": 2.2,
               "linestyle": "none", "zorder": 6}
-#: Verdict strings of a sweep result (DESIGN.md 2.3, plus "invalid" for a point whose model failed).
+#: Verdict strings of a sweep result (``docs/theory.md``, plus "invalid" for a failed model).
 VERDICTS = ("certified", "inconclusive", "not certified", "not applicable", "invalid")
 _RATIO_CLIP = 10.0  # ratios above this are all "far from certified" for contouring
 
@@ -275,7 +281,7 @@ def plot_margin(
     quantity: str = "margin",
     ax: Any = None,
     title: str | None = None,
-) -> Any:
+) -> Axes:
     """Certificate margins against one parameter, with the criterion and exact boundaries.
 
     Parameters
@@ -284,7 +290,8 @@ def plot_margin(
         Parameter values, strictly monotone.
     ratios : dict of str to array_like
         Method (``"shapiro"``, ``"damping_weighted"``) -> certificate ratio at each value:
-        ``gamma / (beta sqrt(alpha))`` (Theorem 1) or ``gamma_d / sqrt(alpha)`` (DESIGN.md 2.2);
+        ``gamma / (beta sqrt(alpha))`` (Theorem 1) or ``gamma_d / sqrt(alpha)``
+        (``docs/theory.md``);
         ``inf`` where not applicable, ``nan`` where invalid (drawn as gaps).
     abscissa : array_like, shape (N,), optional
         Exact spectral abscissa at each value; its sign changes are the exact boundary.
@@ -412,7 +419,7 @@ def plot_sweep_margin(
     quantity: str = "margin",
     methods: Sequence[str] | None = None,
     title: str | None = None,
-) -> Any:
+) -> Axes:
     """:func:`plot_margin` of a one-parameter sweep result.
 
     Uses ``parameters[0]`` and ``axes[0]`` for the horizontal axis, the per-method ``ratio`` and
@@ -499,7 +506,7 @@ def plot_stability_chart(
     units: tuple[str | None, str | None] = (None, None),
     ax: Any = None,
     title: str | None = None,
-) -> Any:
+) -> Axes:
     """Certified region, exact stability region and the gap between them over two parameters.
 
     Parameters
@@ -648,7 +655,7 @@ def plot_sweep_stability_chart(
     units: tuple[str | None, str | None] = (None, None),
     methods: Sequence[str] | None = None,
     title: str | None = None,
-) -> Any:
+) -> Axes:
     """:func:`plot_stability_chart` of a two-parameter sweep result.
 
     The sweep must carry the exact ``abscissa`` (stable iff ``abscissa < 0``); criterion
@@ -699,7 +706,7 @@ def plot_eigenvalue_loci(
     cmap: str = "viridis",
     ax: Any = None,
     title: str | None = None,
-) -> Any:
+) -> Axes:
     """Eigenvalues in the complex plane as a parameter varies, coloured by the parameter.
 
     Parameters
@@ -817,7 +824,7 @@ def plot_hierarchy(
     methods: Sequence[str] | None = None,
     units: Sequence[str | None] | None = None,
     title: str | None = None,
-) -> Any:
+) -> Axes:
     """Which method certifies what, over a one- or two-parameter sweep.
 
     Parameters
@@ -844,7 +851,7 @@ def plot_hierarchy(
 
         *Two parameters*: a categorical map of the set of certifying methods at each point —
         "both criteria", "damping-weighted only", "Theorem 1 only" (never expected: the
-        damping-weighted bound is at least as sharp, DESIGN.md 2.2), and, where neither
+        damping-weighted bound is at least as sharp, ``docs/theory.md``), and, where neither
         certifies, "exact only (stable, not certified)" or "neither (unstable)" with
         ``abscissa``, else "neither criterion". With a single method the certifying class is
         "certified". Inconclusive counts as not certified.
@@ -1053,7 +1060,8 @@ def wedge_margins(study: Any) -> dict[str, np.ndarray]:
     return {"shapiro": 1.0 - r_s, "damping_weighted": 1.0 - r_d}
 
 
-def plot_wedge(study: Any, path: str | os.PathLike[str] | None = None, ax: Any = None):
+def plot_wedge_margins(study: Any, path: str | os.PathLike[str] | None = None,
+                       ax: Axes | None = None) -> Axes:
     """Margins of Theorem 1 and of the damping-weighted bound against the head angle.
 
     Parameters
@@ -1068,11 +1076,11 @@ def plot_wedge(study: Any, path: str | os.PathLike[str] | None = None, ax: Any =
 
     Returns
     -------
-    matplotlib.figure.Figure
-        The figure holding the axes: curves ``1 - ratio`` of both criteria (positive =
-        certified) over ``phi`` in degrees, a zero line, and vertical lines at the Theorem 1
-        limit, the damping-weighted limit, the exact limit (when exact stability is lost inside the
-        range) and the friction limit ``atan(mu)``.
+    matplotlib.axes.Axes
+        The axes drawn into (the figure is ``ax.figure``): curves ``1 - ratio`` of both criteria
+        (positive = certified) over ``phi`` in degrees, a zero line, and vertical lines at the
+        Theorem 1 limit, the damping-weighted limit, the exact limit (when exact stability is lost
+        inside the range) and the friction limit ``atan(mu)``.
     """
     from matplotlib.figure import Figure
 
@@ -1104,4 +1112,28 @@ def plot_wedge(study: Any, path: str | os.PathLike[str] | None = None, ax: Any =
     ax.legend(loc="best", fontsize="small")
     if path is not None:
         fig.savefig(os.fspath(path), dpi=120)
-    return fig
+    return ax
+
+
+def plot_wedge(study: Any, path: str | os.PathLike[str] | None = None,
+               ax: Axes | None = None) -> Figure:
+    """Deprecated: :func:`plot_wedge_margins`, returning the Figure instead of the Axes.
+
+    Parameters
+    ----------
+    study, path, ax
+        As for :func:`plot_wedge_margins`.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        ``plot_wedge_margins(study, path, ax).figure``.
+
+    Warns
+    -----
+    DeprecationWarning
+        Always: every chart returns its Axes; call :func:`plot_wedge_margins`.
+    """
+    warnings.warn("plot_wedge is deprecated: use plot_wedge_margins, which returns the Axes "
+                  "(its figure is ax.figure)", DeprecationWarning, stacklevel=2)
+    return plot_wedge_margins(study, path, ax).figure
