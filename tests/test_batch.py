@@ -12,7 +12,6 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import asymdesign as ad
-from _systems import random_orthogonal, random_skew, random_spd, random_system
 from asymdesign.batch import (
     BATCH_METHODS,
     STATUS_KD,
@@ -22,6 +21,7 @@ from asymdesign.batch import (
 )
 from asymdesign.criteria import METHODS, _certificate, best_of
 from asymdesign.io import dumps_json
+from helpers.systems import random_orthogonal, random_skew, random_spd, random_system
 
 FIGURES = ("alpha", "beta", "gamma", "gamma_d")
 FACTORS = (0.0, 0.3, 0.9, 0.999, 1.0 - 1e-6, 1.0 + 1e-6, 1.001, 1.3, 2.0, 30.0)

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import json
-import os
 import subprocess
 import sys
 from pathlib import Path
@@ -17,7 +15,9 @@ import asymdesign.cli as cli
 from asymdesign.cli import main
 from asymdesign.io import save_system
 from asymdesign.system import System
-from test_io import BAD_INPUTS, EXAMPLES, ROOT, BadInput
+from helpers.cli import assert_one_line_error, run, strict_json, subprocess_env
+from helpers.paths import EXAMPLES
+from helpers.system_files import BAD_INPUTS, BadInput
 
 TWO_DOF = EXAMPLES / "two_dof.toml"  # certified by damping_weighted only
 FLUTTER = EXAMPLES / "two_dof_flutter.toml"  # unstable
@@ -28,27 +28,6 @@ CERT_KEYS = {
     "method", "alpha", "beta", "gamma", "gamma_d", "margin", "ratio", "certified", "applicable",
     "inconclusive", "admissible_scale", "tolerance", "reason",
 }
-
-
-def run(capsys: pytest.CaptureFixture[str], *argv: Any) -> tuple[int, str, str]:
-    code = main([str(a) for a in argv])
-    out, err = capsys.readouterr()
-    return code, out, err
-
-
-def strict_json(text: str) -> Any:
-    def reject(token: str) -> Any:
-        raise AssertionError(f"non-standard JSON token {token}")
-
-    return json.loads(text, parse_constant=reject)
-
-
-def assert_one_line_error(err: str, *fragments: str) -> None:
-    assert err.startswith("asymdesign: error: "), err
-    assert err.endswith("\n") and err.count("\n") == 1, err
-    assert "Traceback" not in err
-    for fragment in fragments:
-        assert fragment in err, f"{fragment!r} not in {err!r}"
 
 
 # ------------------------------------------------------------------------------ invalid input
@@ -275,17 +254,10 @@ def test_demo(capsys: pytest.CaptureFixture[str]) -> None:
 
 
 # ------------------------------------------------------------------------------ real processes
-def _env() -> dict[str, str]:
-    env = dict(os.environ)
-    src = str(ROOT / "src")
-    env["PYTHONPATH"] = src + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
-    return env
-
-
 def _python_m(*argv: Any) -> subprocess.CompletedProcess[str]:
     return subprocess.run(
         [sys.executable, "-m", "asymdesign", *map(str, argv)],
-        capture_output=True, text=True, env=_env(), timeout=120, check=False,
+        capture_output=True, text=True, env=subprocess_env(), timeout=120, check=False,
     )
 
 
@@ -319,7 +291,7 @@ def test_subprocess_exit_codes_and_json() -> None:
 def test_subprocess_broken_pipe_is_quiet() -> None:
     proc = subprocess.Popen(
         [sys.executable, "-m", "asymdesign", "demo"],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=_env(),
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=subprocess_env(),
     )
     assert proc.stdout is not None and proc.stderr is not None
     proc.stdout.close()  # the reader goes away before the demo writes anything

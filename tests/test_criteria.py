@@ -12,7 +12,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import asymdesign as ad
-from _systems import random_orthogonal, random_system
+from helpers.systems import random_orthogonal, random_system
 
 
 def two_dof(m1, m2, d1, d2, k1, k2, ks, ka):

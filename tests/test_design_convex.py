@@ -15,11 +15,11 @@ import sympy as sp
 from scipy.optimize import minimize_scalar
 
 import asymdesign as ad
-from _systems import random_skew, random_spd, random_system
 from asymdesign.design import AffineFamily, DesignResult, ExactOptimum, LinearConstraints, convex
 from asymdesign.design.convex import max_asymmetry, max_parameter, min_damping
 from asymdesign.design.robust import RobustCertificate, certify_polytope
 from asymdesign.symbolic.parametric import ParametricSystem
+from helpers.systems import random_skew, random_spd, random_system
 
 J = np.array([[0.0, 1.0], [-1.0, 0.0]])
 METHODS = ("damping_weighted", "shapiro")

@@ -5,15 +5,13 @@ from __future__ import annotations
 import json
 import math
 import re
-from pathlib import Path
 
 import pytest
 
 import asymdesign as ad
 from asymdesign.cli import main
 from asymdesign.design.study import load_design_study, run_design_study
-
-EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
+from helpers.paths import EXAMPLES
 
 STUDY = """
 name = "t"

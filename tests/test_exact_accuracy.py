@@ -19,9 +19,9 @@ import pytest
 import scipy.linalg as la
 
 import asymdesign as ad
-from _systems import random_orthogonal, random_skew
 from asymdesign import exact
 from asymdesign.exact import REFERENCE_RTOL, AbscissaEstimate, abscissa_with_error
+from helpers.systems import random_orthogonal, random_skew
 
 J2 = np.array([[0.0, 1.0], [-1.0, 0.0]])
 

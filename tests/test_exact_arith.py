@@ -15,7 +15,6 @@ import scipy.sparse as sparse
 import sympy
 
 import asymdesign as ad
-from _systems import random_system
 from asymdesign.criteria import certificates
 from asymdesign.errors import ModelError
 from asymdesign.rational import (
@@ -29,6 +28,7 @@ from asymdesign.rational import (
     is_positive_definite_exact,
     to_rational_matrix,
 )
+from helpers.systems import random_system
 
 
 def frac_matrix(A) -> list[list[F]]:

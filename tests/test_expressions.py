@@ -6,7 +6,6 @@ import json
 import re
 import subprocess
 import sys
-from pathlib import Path
 
 import pytest
 import sympy as sp
@@ -15,9 +14,9 @@ import asymdesign as ad
 from asymdesign.cli import main
 from asymdesign.io import parse_expression
 from asymdesign.symbolic.study import load_derive_study, run_derive_study
+from helpers.paths import EXAMPLES
 
 S = {"s": sp.Symbol("s", real=True), "phi": sp.Symbol("phi", real=True)}
-EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 
 
 @pytest.mark.parametrize(

@@ -2,36 +2,20 @@
 
 from __future__ import annotations
 
-import json
 import math
 import os
 import subprocess
 import sys
-from pathlib import Path
-from typing import Any
 
 import numpy as np
 import pytest
 
-from asymdesign.cli import main
 from asymdesign.grasp.study import load_grasp_study, run_grasp_study
+from helpers.cli import run, strict_json
+from helpers.paths import ROOT
 
-ROOT = Path(__file__).resolve().parents[1]
 EXAMPLE = ROOT / "examples" / "grasp_three_finger.toml"
 EXAMPLE_TEXT = EXAMPLE.read_text(encoding="utf-8")
-
-
-def run(capsys: pytest.CaptureFixture[str], *argv: Any) -> tuple[int, str, str]:
-    code = main([str(a) for a in argv])
-    out, err = capsys.readouterr()
-    return code, out, err
-
-
-def strict_json(text: str) -> Any:
-    def reject(token: str) -> Any:
-        raise ValueError(f"non-standard JSON token {token}")
-
-    return json.loads(text, parse_constant=reject)
 
 
 def one_line_error(err: str) -> str:

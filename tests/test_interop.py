@@ -10,9 +10,9 @@ import scipy.sparse as sp
 from scipy.optimize import linear_sum_assignment
 
 import asymdesign.system as system_mod
-from _systems import random_system
 from asymdesign import ModelError, System, eigenvalues
 from asymdesign.examples import grasp3, two_dof
+from helpers.systems import random_system
 
 SYSTEMS = {
     "two_dof": two_dof(0.7),

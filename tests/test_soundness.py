@@ -17,7 +17,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import asymdesign as ad
-from _systems import random_system
+from helpers.systems import random_system
 
 systems = st.builds(
     random_system,

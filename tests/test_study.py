@@ -5,7 +5,6 @@ from __future__ import annotations
 import argparse
 import csv
 import json
-import os
 import re
 import subprocess
 import sys
@@ -22,9 +21,9 @@ from asymdesign.study import (
     run_study,
     run_study_command,
 )
+from helpers.cli import subprocess_env
+from helpers.paths import EXAMPLES
 
-ROOT = Path(__file__).resolve().parents[1]
-EXAMPLES = ROOT / "examples"
 STUDIES = ("study_two_dof.toml", "study_two_param.toml", "study_grasp.toml")
 PNG = b"\x89PNG\r\n\x1a\n"
 
@@ -65,9 +64,7 @@ def cli(capsys: pytest.CaptureFixture[str], *argv: Any) -> tuple[int, str, str]:
 
 
 def env() -> dict[str, str]:
-    e = dict(os.environ)
-    src = str(ROOT / "src")
-    e["PYTHONPATH"] = src + (os.pathsep + e["PYTHONPATH"] if e.get("PYTHONPATH") else "")
+    e = subprocess_env()
     e.setdefault("MPLBACKEND", "Agg")
     e.setdefault("OPENBLAS_NUM_THREADS", "1")
     return e

@@ -19,10 +19,9 @@ from asymdesign.design.family import AffineFamily
 from asymdesign.io import dumps_json
 from asymdesign.sweep import load_sweep_study, sweep
 from asymdesign.symbolic.parametric import ParametricSystem
-from test_cli import _env, assert_one_line_error, strict_json
+from helpers.cli import assert_one_line_error, strict_json, subprocess_env
+from helpers.paths import EXAMPLES
 
-ROOT = Path(__file__).resolve().parent.parent
-EXAMPLES = ROOT / "examples"
 FIELDS = ("alpha", "beta", "gamma", "gamma_d", "abscissa")
 
 s_, d_ = sp.symbols("s d", real=True)
@@ -390,7 +389,7 @@ def test_cli_subprocess_run(tmp_path: Path) -> None:
     proc = subprocess.run(
         [sys.executable, "-m", "asymdesign", "sweep", str(EXAMPLES / "sweep_two_param.toml"),
          "--grid", "d=0.5:2:4", "--csv", str(csv_path), "--progress"],
-        capture_output=True, text=True, env=_env(), timeout=120, check=False)
+        capture_output=True, text=True, env=subprocess_env(), timeout=120, check=False)
     assert proc.returncode == 0, proc.stderr
     assert "324 points" in proc.stdout and "certified but not stable: 0" in proc.stdout
     assert "Traceback" not in proc.stderr and "sweep" in proc.stderr  # the progress bar
@@ -398,6 +397,7 @@ def test_cli_subprocess_run(tmp_path: Path) -> None:
         assert sum(1 for _ in csv.DictReader(fh)) == 81 * 4
     bad = write(tmp_path, "s = { start = 0, stop = 1, num = -1 }\n", "bad.toml")
     proc = subprocess.run([sys.executable, "-m", "asymdesign", "sweep", str(bad)],
-                          capture_output=True, text=True, env=_env(), timeout=120, check=False)
+                          capture_output=True, text=True, env=subprocess_env(), timeout=120,
+                          check=False)
     assert proc.returncode == 2 and proc.stdout == ""
     assert_one_line_error(proc.stderr, "sweep.s.num", line())

@@ -7,7 +7,7 @@ import pytest
 import scipy.sparse as sp
 
 import asymdesign as ad
-from _systems import random_spd
+from helpers.systems import random_spd
 
 M2 = np.diag([1.0, 2.0])
 D2 = np.array([[0.4, 0.1], [0.1, 0.3]])
