@@ -30,7 +30,7 @@ __all__ = [
     "is_positive_definite_int",
     "is_rational_matrix",
     "ldl_pivots",
-    "symmetry_violation",
+    "require_exact_symmetry",
     "to_integer_matrix",
     "to_rational_matrix",
     "transpose",
@@ -217,13 +217,27 @@ def ldl_pivots(A: RationalMatrix) -> tuple[Fraction, ...]:
     return tuple(pivots)
 
 
-def symmetry_violation(A: RationalMatrix) -> tuple[int, int] | None:
+def require_exact_symmetry(A: RationalMatrix, name: str) -> None:
+    """Raise a ModelError naming the first pair ``A[i, j] != A[j, i]`` (``i < j``, row-major).
+
+    Parameters
+    ----------
+    A : RationalMatrix
+        A square exact matrix.
+    name : str
+        Matrix name used in the message.
+
+    Raises
+    ------
+    ModelError
+        ``"<name> is not exactly symmetric (<name>[i, j] = x but <name>[j, i] = y)"``.
+    """
     n = len(A)
     for i in range(n):
         for j in range(i + 1, n):
             if A[i][j] != A[j][i]:
-                return (i, j)
-    return None
+                raise ModelError(f"{name} is not exactly symmetric ({name}[{i}, {j}] = {A[i][j]} "
+                                 f"but {name}[{j}, {i}] = {A[j][i]})")
 
 
 def format_fraction(x: Fraction) -> str:
@@ -270,11 +284,7 @@ def is_positive_definite_exact(A: Any, name: str = "A") -> tuple[bool, tuple[Fra
     n = len(R)
     if any(len(row) != n for row in R):
         raise ModelError(f"{name} must be square (got {n} rows of length {len(R[0]) if R else 0})")
-    bad = symmetry_violation(R)
-    if bad is not None:
-        i, j = bad
-        raise ModelError(f"{name} is not exactly symmetric ({name}[{i}, {j}] = {R[i][j]} but "
-                         f"{name}[{j}, {i}] = {R[j][i]})")
+    require_exact_symmetry(R, name)
     pivots = ldl_pivots(R)
     return (len(pivots) == n and all(p > 0 for p in pivots)), pivots
 

@@ -16,7 +16,7 @@ from .matrix import (
     format_fraction,
     is_rational_matrix,
     ldl_pivots,
-    symmetry_violation,
+    require_exact_symmetry,
     to_rational_matrix,
     transpose,
 )
@@ -69,11 +69,7 @@ class ExactSystem:
                 raise ModelError(f"{key} has shape {shape}, expected {(n, n)}")
         for key in ("M", "Kd"):
             A = mats[key]
-            bad = symmetry_violation(A)
-            if bad is not None:
-                i, j = bad
-                raise ModelError(f"{key} is not exactly symmetric ({key}[{i}, {j}] = {A[i][j]} "
-                                 f"but {key}[{j}, {i}] = {A[j][i]})")
+            require_exact_symmetry(A, key)
             pivots = ldl_pivots(A)
             if len(pivots) < n or pivots[-1] <= 0:
                 raise ModelError(f"{key} is not positive definite (exact pivot {pivots[-1]} at "
