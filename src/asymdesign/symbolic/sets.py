@@ -28,7 +28,7 @@ from scipy.optimize import brentq
 
 from ..errors import NonPolynomialError
 
-__all__ = ["NonPolynomialError", "ParameterSet", "solve_inequalities"]
+__all__ = ["NonPolynomialError", "ParameterSet", "interval_list", "solve_inequalities"]
 
 _DPS = 50
 
@@ -62,7 +62,7 @@ class ParameterSet:
 
     def intervals(self) -> list[tuple[float, float]]:
         """The set as a list of ``(lo, hi)`` floats (``-inf``/``inf`` for unbounded ends)."""
-        return [(_num(iv.start), _num(iv.end)) for iv in _interval_list(self.set)]
+        return [(_num(iv.start), _num(iv.end)) for iv in interval_list(self.set)]
 
     def contains(self, value: float) -> bool:
         """Exact membership of the float ``value`` (taken as its exact binary rational)."""
@@ -74,7 +74,7 @@ class ParameterSet:
 
     def component(self, value: float) -> tuple[float, float] | None:
         """The interval containing ``value`` (closure allowed at domain ends), or None."""
-        for iv in _interval_list(self.set):
+        for iv in interval_list(self.set):
             lo, hi = _num(iv.start), _num(iv.end)
             if lo <= value <= hi and iv.measure > 0:
                 return lo, hi
@@ -98,7 +98,24 @@ def _num(x: sp.Expr) -> float:
     return float(sp.N(x, 20))
 
 
-def _interval_list(s: sp.Set) -> list[sp.Interval]:
+def interval_list(s: sp.Set) -> list[sp.Interval]:
+    """The intervals of a union of intervals and points (a point ``p`` as ``[p, p]``).
+
+    Parameters
+    ----------
+    s : sympy.Set
+        Empty, an ``Interval``, a ``Union`` of intervals or a ``FiniteSet``.
+
+    Returns
+    -------
+    list of sympy.Interval
+        In the order SymPy keeps them (increasing for a ``Union``).
+
+    Raises
+    ------
+    TypeError
+        For any other kind of set.
+    """
     if s.is_empty:
         return []
     if isinstance(s, sp.Interval):
@@ -108,6 +125,11 @@ def _interval_list(s: sp.Set) -> list[sp.Interval]:
     if isinstance(s, sp.FiniteSet):
         return [sp.Interval(p, p) for p in s]
     raise TypeError(f"unexpected set {s}")
+
+
+#: Old private name, still used by :mod:`asymdesign.symbolic.latex` until it imports
+#: :func:`interval_list`.
+_interval_list = interval_list
 
 
 class _NotPolynomial(Exception):
