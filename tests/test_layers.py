@@ -99,6 +99,12 @@ def layer_key(module: str) -> str:
     return parts[1] if len(parts) > 1 else "__init__"
 
 
+def imports_upward(current: str, module: str) -> bool:
+    """True when ``current`` importing ``module`` goes from a lower layer to a higher one."""
+    own, other = layer_key(current), layer_key(module)
+    return own in LAYER_OF and other in LAYER_OF and LAYER_OF[other] > LAYER_OF[own]
+
+
 def resolve_from(node: ast.ImportFrom, current: str, is_package: bool) -> str:
     """The absolute module a ``from ... import`` reads from."""
     if not node.level:
@@ -214,7 +220,7 @@ def violations_in_src() -> list[Violation]:
                 out.append(Violation(path, line, "private",
                                      f"imports the private name {name} from {module}"))
             key = layer_key(module)
-            if own_key in LAYER_OF and key in LAYER_OF and LAYER_OF[key] > LAYER_OF[own_key]:
+            if imports_upward(current, module):
                 what = f"{module}.{name}" if name else module
                 out.append(Violation(path, line, "layer",
                                      f"{current} (layer {LAYER_OF[own_key]}: {own_key}) imports "
@@ -289,6 +295,16 @@ def test_checker_sees_every_kind_of_violation(tmp_path: Path) -> None:
     assert sorted({v.line for v in visitor.dynamic}) == [1, 10, 11], report(visitor.dynamic)
     assert (4, "asymdesign.batch", "_item_error") in visitor.imports
     assert (3, "asymdesign.exact", None) in visitor.imports
+
+
+def test_upward_imports_are_seen() -> None:
+    assert imports_upward("asymdesign.criteria", "asymdesign.html")
+    assert imports_upward("asymdesign.study", "asymdesign")  # the package itself is the top
+    assert imports_upward("asymdesign.rational.system", "asymdesign.symbolic.sets")
+    assert not imports_upward("asymdesign.rational.system", "asymdesign.criteria")
+    assert not imports_upward("asymdesign.symbolic", "asymdesign.rational")
+    assert not imports_upward("asymdesign.exact", "asymdesign.batch")  # same layer
+    assert not imports_upward("asymdesign", "asymdesign.cli")
 
 
 def test_relative_imports_resolve() -> None:
