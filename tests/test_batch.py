@@ -12,7 +12,6 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import asymdesign as ad
-from _systems import random_orthogonal, random_skew, random_spd, random_system
 from asymdesign.batch import (
     BATCH_METHODS,
     STATUS_KD,
@@ -23,6 +22,7 @@ from asymdesign.batch import (
 from asymdesign.criteria import METHODS, best_of
 from asymdesign.criteria import certificate_from_invariants as _certificate
 from asymdesign.io import dumps_json
+from helpers.systems import random_orthogonal, random_skew, random_spd, random_system
 
 FIGURES = ("alpha", "beta", "gamma", "gamma_d")
 FACTORS = (0.0, 0.3, 0.9, 0.999, 1.0 - 1e-6, 1.0 + 1e-6, 1.001, 1.3, 2.0, 30.0)
