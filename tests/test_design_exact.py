@@ -95,17 +95,17 @@ def assert_verified(res, family: AffineFamily, constraints: LinearConstraints | 
 
 def two_dof_family() -> AffineFamily:
     """two_dof with x0 the circulatory coefficient and x1 detuning the two stiffnesses."""
-    return AffineFamily(examples._TWO_DOF_M, examples._TWO_DOF_KD, examples._TWO_DOF_KS,
+    return AffineFamily(examples.TWO_DOF_M, examples.TWO_DOF_KD, examples.TWO_DOF_KS,
                         [J2, np.diag([1.0, -1.0])], names=["t", "detune"])
 
 
 def grasp_family(n_vars: int = 3) -> AffineFamily:
     """grasp3 with one coupling variable per contact (the first ``n_vars`` contacts; the others
     fixed at coupling 0.1). ``x = (t, t, t)`` reproduces ``grasp3(t)``."""
-    M = np.diag([examples._MASS, examples._MASS, examples._INERTIA])
+    M = np.diag([examples.GRASP3_MASS, examples.GRASP3_MASS, examples.GRASP3_INERTIA])
     Kd, K0, dirs = np.zeros((3, 3)), np.zeros((3, 3)), []
-    for i, (angle, kn, kt, cn, ct) in enumerate(examples._CONTACTS):
-        G = examples._contact_rows(np.deg2rad(angle))
+    for i, (angle, kn, kt, cn, ct) in enumerate(examples.GRASP3_CONTACTS):
+        G = examples.contact_rows(np.deg2rad(angle))
         K0 += G.T @ np.diag([kn, kt]) @ G
         Kd += G.T @ np.diag([cn, ct]) @ G
         coupling = G.T @ np.array([[0.0, 0.0], [kn, 0.0]]) @ G
@@ -217,7 +217,7 @@ def test_max_scale_never_below_criteria():
 # exact_optimum, one variable
 # ---------------------------------------------------------------------------------------------
 def test_one_variable_both_directions_and_constraints():
-    fam = AffineFamily(examples._TWO_DOF_M, examples._TWO_DOF_KD, examples._TWO_DOF_KS, [J2])
+    fam = AffineFamily(examples.TWO_DOF_M, examples.TWO_DOF_KD, examples.TWO_DOF_KS, [J2])
     t_star = exact_max_scale(two_dof, 0.0, 4.0).objective
     up = exact_optimum(fam, [2.0], None, start=[0.0])
     assert up.status == "optimal" and up.method == METHOD_BRACKET
@@ -417,8 +417,8 @@ def test_nonlinear_reparametrized_one_parameter():
 def _rotated(p: np.ndarray) -> ad.System:
     c, s = math.cos(p[1]), math.sin(p[1])
     R = np.array([[c, -s], [s, c]])
-    return ad.System(examples._TWO_DOF_M, examples._TWO_DOF_KD,
-                     R @ examples._TWO_DOF_KS @ R.T + p[0] * J2)
+    return ad.System(examples.TWO_DOF_M, examples.TWO_DOF_KD,
+                     R @ examples.TWO_DOF_KS @ R.T + p[0] * J2)
 
 
 def test_nonlinear_two_parameters_match_grid():

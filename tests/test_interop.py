@@ -83,8 +83,8 @@ def test_sparse_system_is_densified():
 
 
 def test_large_sparse_systems_warn_then_refuse(monkeypatch):
-    monkeypatch.setattr(system_mod, "_STATE_SPACE_WARN", 2)
-    monkeypatch.setattr(system_mod, "_STATE_SPACE_SPARSE_LIMIT", 3)
+    monkeypatch.setattr(system_mod, "STATE_SPACE_WARN_N", 2)
+    monkeypatch.setattr(system_mod, "STATE_SPACE_SPARSE_LIMIT", 3)
     eye3, eye4 = sp.identity(3, format="csr"), sp.identity(4, format="csr")
     with pytest.warns(RuntimeWarning, match="densifies a sparse system with n = 3"):
         A = System(eye3, eye3, eye3).to_state_space()

@@ -7,7 +7,7 @@ Each example is a one-parameter family ``t -> System`` where ``t`` scales the as
 * ``grasp3(t)``: a grasp-like 3-DOF planar object ``(x, y, theta)`` held by three compliant
   frictional contacts of unequal compliance; at each contact the tangential force depends on the
   normal approach with coupling ``t * kn`` (the asymmetric contact stiffness of frictional contacts,
-  DESIGN.md 6). The contact model is linearized without frame-rotation terms: an illustrative
+  docs/theory.md). The contact model is linearized without frame-rotation terms: an illustrative
   system, not the full grasp builder.
 """
 
@@ -23,34 +23,38 @@ from .criteria import METHODS, certify
 from .exact import spectral_abscissa, stability_boundary
 from .system import System
 
-__all__ = ["EXAMPLES", "Example", "friction_chain", "grasp3", "run_demo", "two_dof"]
+__all__ = ["EXAMPLES", "GRASP3_CONTACTS", "GRASP3_INERTIA", "GRASP3_MASS", "GRASP3_RADIUS",
+           "TWO_DOF_KD", "TWO_DOF_KS", "TWO_DOF_M", "Example", "contact_rows", "friction_chain",
+           "grasp3", "run_demo", "two_dof"]
 
-_TWO_DOF_M = np.diag([1.0, 2.0])
-_TWO_DOF_KD = np.array([[0.40, 0.10], [0.10, 0.30]])
-_TWO_DOF_KS = np.array([[3.0, -0.5], [-0.5, 2.0]])
+#: The matrices of :func:`two_dof` (``Kp = TWO_DOF_KS + t [[0, 1], [-1, 0]]``).
+TWO_DOF_M = np.diag([1.0, 2.0])
+TWO_DOF_KD = np.array([[0.40, 0.10], [0.10, 0.30]])
+TWO_DOF_KS = np.array([[3.0, -0.5], [-0.5, 2.0]])
 
 
 def two_dof(t: float) -> System:
     """2-DOF family ``M = diag(1, 2)``, ``Kd = [[0.4, 0.1], [0.1, 0.3]]``,
     ``Kp = [[3, -0.5 + t], [-0.5 - t, 2]]`` (SI units: kg, N s/m, N/m)."""
     Ka = np.array([[0.0, t], [-t, 0.0]])
-    return System(_TWO_DOF_M, _TWO_DOF_KD, _TWO_DOF_KS + Ka, name=f"two_dof(t={t:g})")
+    return System(TWO_DOF_M, TWO_DOF_KD, TWO_DOF_KS + Ka, name=f"two_dof(t={t:g})")
 
 
 # grasp-like 3-DOF: 0.2 kg disk, radius 30 mm, three contacts of unequal compliance on the rim
-_MASS, _RADIUS = 0.2, 0.03
-_INERTIA = 0.5 * _MASS * _RADIUS**2
-_CONTACTS = (  # angle [deg], kn [N/m], kt [N/m], cn [N s/m], ct [N s/m]
+GRASP3_MASS, GRASP3_RADIUS = 0.2, 0.03
+GRASP3_INERTIA = 0.5 * GRASP3_MASS * GRASP3_RADIUS**2
+#: The contacts of :func:`grasp3`: angle [deg], kn [N/m], kt [N/m], cn [N s/m], ct [N s/m].
+GRASP3_CONTACTS = (  # angle [deg], kn [N/m], kt [N/m], cn [N s/m], ct [N s/m]
     (90.0, 3.0e4, 1.0e4, 6.0, 3.0),
     (200.0, 2.0e4, 8.0e3, 4.0, 2.0),
     (340.0, 1.5e4, 6.0e3, 3.0, 1.5),
 )
 
 
-def _contact_rows(angle: float) -> np.ndarray:
+def contact_rows(angle: float) -> np.ndarray:
     """Rows mapping ``q = (x, y, theta)`` to ``(dn, dt)`` at a contact on the rim."""
-    r = _RADIUS * np.array([np.cos(angle), np.sin(angle)])
-    n = -r / _RADIUS  # inward normal
+    r = GRASP3_RADIUS * np.array([np.cos(angle), np.sin(angle)])
+    n = -r / GRASP3_RADIUS  # inward normal
     tangent = np.array([-n[1], n[0]])
     J_r = np.array([-r[1], r[0]])  # d(point)/d(theta) = J r
     return np.array([[*n, n @ J_r], [*tangent, tangent @ J_r]])
@@ -62,11 +66,11 @@ def grasp3(t: float) -> System:
     Contact ``i`` has stiffness ``[[kn, 0], [t*kn, kt]]`` and damping ``diag(cn, ct)`` in its
     (normal, tangent) frame, mapped to ``q`` by ``G_i^T (.) G_i``.
     """
-    M = np.diag([_MASS, _MASS, _INERTIA])
+    M = np.diag([GRASP3_MASS, GRASP3_MASS, GRASP3_INERTIA])
     Kd = np.zeros((3, 3))
     Kp = np.zeros((3, 3))
-    for angle, kn, kt, cn, ct in _CONTACTS:
-        G = _contact_rows(np.deg2rad(angle))
+    for angle, kn, kt, cn, ct in GRASP3_CONTACTS:
+        G = contact_rows(np.deg2rad(angle))
         Kp += G.T @ np.array([[kn, 0.0], [t * kn, kt]]) @ G
         Kd += G.T @ np.diag([cn, ct]) @ G
     return System(M, Kd, Kp, name=f"grasp3(t={t:g})")
@@ -194,7 +198,7 @@ def _demo_scale(w) -> None:
     Ka[:, 0, 1], Ka[:, 1, 0] = t, -t
     Kp = np.array([[3.0, -0.5], [-0.5, 2.0]]) + Ka
     t0 = time.perf_counter()
-    res = certify_batch(_TWO_DOF_M, _TWO_DOF_KD, Kp)
+    res = certify_batch(TWO_DOF_M, TWO_DOF_KD, Kp)
     dt = time.perf_counter() - t0
     w(f"\n== batched: two_dof(t) at {t.size} values of t in [0, 4] with certify_batch\n")
     for m in METHODS:

@@ -30,8 +30,10 @@ __all__ = ["SYMMETRY_RTOL", "System", "as_dense", "congruence_solve"]
 SYMMETRY_RTOL = 1e-10
 
 _SPARSE_DENSE_PD_LIMIT = 2000  # sparse matrices up to this size are checked by dense Cholesky
-_STATE_SPACE_WARN = 1000  # System.to_state_space warns when densifying a larger sparse system
-_STATE_SPACE_SPARSE_LIMIT = 5000  # ... and refuses above this n
+#: ``System.to_state_space`` warns when it densifies a sparse system larger than this ...
+STATE_SPACE_WARN_N = 1000
+#: ... and refuses above this many degrees of freedom.
+STATE_SPACE_SPARSE_LIMIT = 5000
 
 
 def _as_matrix(name: str, value: Any) -> np.ndarray | sp.csr_matrix:
@@ -418,13 +420,13 @@ class System:
             raise ModelError(f"output must be 'A' or 'control' (got {output!r})")
         n = self._n
         if self._sparse:
-            if n > _STATE_SPACE_SPARSE_LIMIT:
+            if n > STATE_SPACE_SPARSE_LIMIT:
                 raise ModelError(
                     f"to_state_space: the sparse system has n = {n} > "
-                    f"{_STATE_SPACE_SPARSE_LIMIT} degrees of freedom; the dense first-order "
+                    f"{STATE_SPACE_SPARSE_LIMIT} degrees of freedom; the dense first-order "
                     f"matrix would have {2 * n} x {2 * n} entries. Use the sparse matrices "
                     "directly (e.g. scipy.sparse.bmat) instead")
-            if n > _STATE_SPACE_WARN:
+            if n > STATE_SPACE_WARN_N:
                 warnings.warn(f"to_state_space densifies a sparse system with n = {n} "
                               f"(a {2 * n} x {2 * n} dense matrix)", RuntimeWarning,
                               stacklevel=2)
