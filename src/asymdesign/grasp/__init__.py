@@ -37,7 +37,7 @@ from .synthesis import (
     max_preload,
 )
 from .wedge import DEFAULTS as WEDGE_DEFAULTS
-from .wedge import WedgeStudy, wedge_grasp, wedge_params, wedge_study
+from .wedge import WedgeStudy, wedge_grasp, wedge_params, wedge_phi_limit, wedge_study
 
 __all__ = [
     "MATERIALS",
@@ -76,5 +76,6 @@ __all__ = [
     "simulate_linear",
     "wedge_grasp",
     "wedge_params",
+    "wedge_phi_limit",
     "wedge_study",
 ]

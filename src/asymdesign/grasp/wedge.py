@@ -68,7 +68,14 @@ from ..exact import spectral_abscissa, stability_boundary
 from ..system import System
 from .planar import FingerContact, GraspObject, PlanarGrasp, Segment, build_grasp
 
-__all__ = ["DEFAULTS", "WedgeStudy", "wedge_grasp", "wedge_params", "wedge_study"]
+__all__ = [
+    "DEFAULTS",
+    "WedgeStudy",
+    "wedge_grasp",
+    "wedge_params",
+    "wedge_phi_limit",
+    "wedge_study",
+]
 
 #: Default wedge parameters (SI units); ``law=None`` means ``default_contact(tip_radius, mu)``.
 DEFAULTS: dict[str, Any] = {
@@ -243,9 +250,25 @@ class WedgeStudy:
         }
 
 
-def _phi_max(p: dict[str, Any], law: Any) -> float:
+def wedge_phi_limit(p: dict[str, Any], mu: float | None = None) -> float:
+    """The largest head angle the wedge family samples, just below its two limits.
+
+    Parameters
+    ----------
+    p : dict
+        Wedge parameters (:func:`wedge_params`): ``height``, ``length``, ``x_c`` and ``mu``.
+    mu : float, optional
+        Friction coefficient; default ``p["mu"]`` (the contact law's ``mu`` when one is given).
+
+    Returns
+    -------
+    float
+        ``min(atan(mu), atan(height / (length - x_c))) * (1 - 1e-6)`` in radians: the friction
+        limit or the geometric limit of the part (the top flank must not fold over the grasp
+        line), whichever comes first.
+    """
     geo = math.atan(p["height"] / (p["length"] - p["x_c"]))
-    return min(math.atan(float(law.mu)), geo) * (1.0 - 1e-6)
+    return min(math.atan(float(p["mu"] if mu is None else mu)), geo) * (1.0 - 1e-6)
 
 
 def wedge_study(phis: Sequence[float] | None = None, *, n_grid: int = 41, xtol: float = 1e-8,
@@ -270,7 +293,7 @@ def wedge_study(phis: Sequence[float] | None = None, *, n_grid: int = 41, xtol: 
     p = wedge_params(**params)
     law = _law(p)
     p["law"] = law
-    hi = _phi_max(p, law)
+    hi = wedge_phi_limit(p, law.mu)
 
     def family(t: float) -> System:
         return wedge_grasp(t, check_jacobian=False, **p).system

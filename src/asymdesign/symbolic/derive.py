@@ -31,6 +31,7 @@ import sympy as sp
 
 from ..batch import certify_batch
 from ..criteria import METHODS
+from ..display import render
 from .parametric import ParametricSystem, exact_number, matrix_function
 from .region import ExactRegion, exact_region
 from .sets import NonPolynomialError, ParameterSet, solve_inequalities
@@ -169,14 +170,10 @@ class Derivation:
 
     def to_latex(self) -> str:
         """A standalone LaTeX fragment (needs ``amsmath``): matrices, figures, condition, sets."""
-        from .latex import derivation_latex
-
-        return derivation_latex(self)
+        return render("derivation_latex", self)
 
     def _repr_latex_(self) -> str:
-        from .latex import derivation_latex_inline
-
-        return derivation_latex_inline(self)
+        return render("derivation_latex_inline", self)
 
 
 def derive(psys: ParametricSystem, method: str = "damping_weighted", *,

@@ -26,7 +26,7 @@ import numpy as np
 import sympy as sp
 from scipy.optimize import brentq
 
-__all__ = ["NonPolynomialError", "ParameterSet", "solve_inequalities"]
+__all__ = ["NonPolynomialError", "ParameterSet", "interval_list", "solve_inequalities"]
 
 _DPS = 50
 
@@ -60,7 +60,7 @@ class ParameterSet:
 
     def intervals(self) -> list[tuple[float, float]]:
         """The set as a list of ``(lo, hi)`` floats (``-inf``/``inf`` for unbounded ends)."""
-        return [(_num(iv.start), _num(iv.end)) for iv in _interval_list(self.set)]
+        return [(_num(iv.start), _num(iv.end)) for iv in interval_list(self.set)]
 
     def contains(self, value: float) -> bool:
         """Exact membership of the float ``value`` (taken as its exact binary rational)."""
@@ -72,7 +72,7 @@ class ParameterSet:
 
     def component(self, value: float) -> tuple[float, float] | None:
         """The interval containing ``value`` (closure allowed at domain ends), or None."""
-        for iv in _interval_list(self.set):
+        for iv in interval_list(self.set):
             lo, hi = _num(iv.start), _num(iv.end)
             if lo <= value <= hi and iv.measure > 0:
                 return lo, hi
@@ -96,7 +96,8 @@ def _num(x: sp.Expr) -> float:
     return float(sp.N(x, 20))
 
 
-def _interval_list(s: sp.Set) -> list[sp.Interval]:
+def interval_list(s: sp.Set) -> list[sp.Interval]:
+    """The intervals of a union of intervals and points (a point ``p`` as ``[p, p]``)."""
     if s.is_empty:
         return []
     if isinstance(s, sp.Interval):

@@ -1,0 +1,141 @@
+"""The formatting primitives every printer shares: numbers, method labels, sets and tables.
+
+One home for each: :func:`fmt` is the number formatter of the command line, the study report and
+the CSV-free summaries (:func:`percent` and :func:`degrees` are its two unit variants),
+:func:`method_label` the one map from a criterion's name to its readable label,
+:func:`set_text` the one printer of a parameter set (open and closed ends as brackets), and
+:func:`columns` / :func:`md_table` the aligned text and Markdown tables.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import Any
+
+__all__ = [
+    "METHOD_LABELS",
+    "columns",
+    "degrees",
+    "fmt",
+    "md_table",
+    "method_label",
+    "percent",
+    "point_text",
+    "set_text",
+]
+
+#: Readable label of each criterion (and of the pseudo-methods ``best`` and ``exact``).
+METHOD_LABELS: dict[str, str] = {"shapiro": "Theorem 1 (shapiro)",
+                                 "damping_weighted": "damping-weighted",
+                                 "best": "best", "exact": "exact"}
+
+
+def method_label(method: str) -> str:
+    """The readable label of a criterion name (the name itself when it has none).
+
+    Parameters
+    ----------
+    method : str
+        ``"shapiro"``, ``"damping_weighted"``, ``"best"``, ``"exact"`` or another name.
+
+    Returns
+    -------
+    str
+    """
+    return METHOD_LABELS.get(method, method)
+
+
+def fmt(x: Any, digits: int = 6) -> str:
+    """A number with ``digits`` significant digits; ``-`` for None, ``nan``, ``inf``, ``-inf``.
+
+    Parameters
+    ----------
+    x : float-like or None
+    digits : int
+        Significant digits (``%g`` style).
+
+    Returns
+    -------
+    str
+    """
+    if x is None:
+        return "-"
+    x = float(x)
+    if math.isnan(x):
+        return "nan"
+    if math.isinf(x):
+        return "inf" if x > 0 else "-inf"
+    return f"{x:.{digits}g}"
+
+
+def percent(x: float | None) -> str:
+    """A fraction as a percentage with one decimal (``-`` for None or non-finite)."""
+    return "-" if x is None or not math.isfinite(x) else f"{100 * x:.1f} %"
+
+
+def degrees(x: float | None) -> str:
+    """An angle in radians shown in degrees with four decimals (``-`` for None)."""
+    return "-" if x is None else f"{math.degrees(x):.4f} deg"
+
+
+def point_text(names: Sequence[str], x: Any) -> str:
+    """``a = 1.5, b = 2`` with 10 significant digits (``-`` for None)."""
+    if x is None:
+        return "-"
+    return ", ".join(f"{n} = {float(v):.10g}" for n, v in zip(names, x, strict=False))
+
+
+def set_text(sset: Any, digits: int = 8) -> str:
+    """A SymPy set of intervals as ``[0, 0.321446) U (2, 3]`` (numeric endpoints).
+
+    Parameters
+    ----------
+    sset : sympy.Set or ParameterSet
+        A union of intervals and finite sets (a :class:`~asymdesign.symbolic.sets.ParameterSet`
+        is read through its ``set``).
+    digits : int
+        Significant digits of the endpoints.
+
+    Returns
+    -------
+    str
+        Open ends as ``(``/``)``, closed ends as ``[``/``]``, points as ``{a, b}``; ``empty``
+        for the empty set.
+    """
+    import sympy as sp
+
+    if not isinstance(sset, sp.Set):
+        sset = sset.set
+    parts = list(sset.args) if isinstance(sset, sp.Union) else [sset]
+    out = []
+    for iv in parts:
+        if isinstance(iv, sp.Interval):
+            lo, hi = (float(sp.N(e, 15)) for e in (iv.start, iv.end))
+            out.append(f"{'(' if iv.left_open else '['}{fmt(lo, digits)}, {fmt(hi, digits)}"
+                       f"{')' if iv.right_open else ']'}")
+        elif isinstance(iv, sp.FiniteSet):
+            out.append("{" + ", ".join(fmt(float(sp.N(e, 15)), digits) for e in iv.args) + "}")
+        elif iv is sp.S.EmptySet:
+            continue
+        else:
+            out.append(str(iv))
+    return " U ".join(out) or "empty"
+
+
+def columns(rows: Sequence[Sequence[str]]) -> list[str]:
+    """Aligned text columns: the first left-aligned, the others right-aligned."""
+    widths = [max(len(r[k]) for r in rows) for k in range(len(rows[0]))]
+    return ["  ".join([r[0].ljust(widths[0])] + [r[k].rjust(widths[k])
+                                                for k in range(1, len(r))]).rstrip()
+            for r in rows]
+
+
+def md_table(header: Sequence[str], rows: Sequence[Sequence[Any]]) -> list[str]:
+    """A Markdown table; floats through :func:`fmt`, ``|`` escaped."""
+    def cell(v: Any) -> str:
+        text = fmt(v) if isinstance(v, float) else str(v)
+        return text.replace("|", "\\|")
+
+    return ["| " + " | ".join(header) + " |", "|" + "---|" * len(header),
+            *("| " + " | ".join(cell(v) for v in r) + " |" for r in rows)]

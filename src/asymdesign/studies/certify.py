@@ -1,0 +1,45 @@
+"""``type = "certify"``: every certificate, the exact verdict and the Lyapunov check at points."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from ..report.markdown import (
+    CRITERIA_HEADER,
+    certify_headline,
+    certify_point_details,
+    certify_point_summary,
+    criteria_rows,
+    point_label,
+)
+from .registry import register
+from .result import AnalysisResult
+from .writer import Writer
+
+__all__ = ["run_certify"]
+
+
+@register("certify")
+def run_certify(study: Any, a: Any, w: Writer, quiet: bool) -> AnalysisResult:
+    """Compare the certificates with the exact verdict at each point of ``at``."""
+    from ..exact import compare, lyapunov_check
+
+    o = a.options
+    summary, details, data, rows, raw = [], [], [], [], []
+    for point in o["points"]:
+        system = study.system.at(point)
+        c = compare(system, rtol=o["rtol"])
+        lyap = lyapunov_check(system)
+        raw.append(c)
+        label = point_label(study.parameters, point)
+        summary += certify_point_summary(label, c, lyap)
+        rows += [[*point.values(), *r, c.spectral_abscissa, c.stable] for r in criteria_rows(c)]
+        details += certify_point_details(label, c)
+        data.append({"at": point, "comparison": c.to_dict(), "lyapunov": lyap.to_dict()})
+    names = list(study.parameters)
+    table = w.csv(f"{a.name}.csv", [*names, *CRITERIA_HEADER, "spectral_abscissa", "stable"],
+                  rows)
+    head = certify_headline([point_label(study.parameters, pt) for pt in o["points"]], raw)
+    return AnalysisResult(a.name, a.type, a.title or "certificates at given points",
+                          tuple(summary), (table,), (), {"points": data}, details=tuple(details),
+                          result=raw, headline=head)

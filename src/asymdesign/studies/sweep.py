@@ -1,0 +1,128 @@
+"""``type = "sweep"``: batched certificates on a grid of one or two parameters, with charts.
+
+One parameter: the margin chart and, with ``refine``, the criterion limits by bisection and the
+exact boundary by Brent (:func:`asymdesign.stability_boundary`). Two parameters: the stability
+chart (with ``exact``) or the hierarchy chart.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from ..errors import ModelError
+from ..report.markdown import (
+    point_label,
+    sweep_headline,
+    sweep_limits_summary,
+    sweep_range_summary,
+    sweep_two_parameter_summary,
+)
+from .common import chart
+from .registry import register
+from .result import AnalysisResult
+from .writer import Writer
+
+__all__ = ["limit_rows", "run_sweep"]
+
+_LIMITS_HEADER = ["limit", "value", "bracket_lo", "bracket_hi", "tolerance", "note"]
+
+
+@register("sweep")
+def run_sweep(study: Any, a: Any, w: Writer, quiet: bool) -> AnalysisResult:
+    """Sweep the grid of the analysis' parameters; write the points, charts and limits."""
+    import numpy as np
+
+    from ..plot import plot_hierarchy, plot_sweep_margin, plot_sweep_stability_chart
+    from ..sweep import sweep
+
+    o = a.options
+    params = [study.parameters[n] for n in o["parameters"]]
+    grid = {p.name: p.axis() for p in params}
+    r = sweep(o["system"], grid, method=o["method"], exact=o["exact"],
+              progress=False if quiet else None)
+    files = [w.sweep_csv(f"{a.name}.csv", r)]
+    charts: list[str] = []
+    methods = [m for m in r.methods if m != "best"]
+    counts = {m: {v: int(np.count_nonzero(r.verdict[m] == v)) for v in np.unique(r.verdict[m])}
+              for m in r.methods}
+    fixed = point_label(study.parameters, o["fixed"]) if o["fixed"] else ""
+    summary = [sweep_range_summary(r, params, fixed)]
+    data: dict[str, Any] = {
+        "parameters": list(r.parameters), "axes": [ax.tolist() for ax in r.axes],
+        "shape": list(r.shape), "fixed": o["fixed"], "method": r.method, "n": r.n,
+        "exact": o["exact"], "n_invalid": r.n_invalid, "counts": counts, "csv": files[0]}
+    stable = None if r.abscissa is None else (r.abscissa < 0)
+    if stable is not None:
+        data["stable_points"] = int(np.count_nonzero(stable))
+        wrong = {m: int(np.count_nonzero(r.certified[m] & ~stable)) for m in methods}
+        data["certified_but_unstable"] = wrong
+    if len(params) == 1:
+        p = params[0]
+        ax = chart(lambda: plot_sweep_margin(r, unit=p.unit, methods=methods, title=a.title))
+        charts.append(w.chart(f"{a.name}_margin", ax)[0])
+        files += [charts[-1], charts[-1][:-4] + ".svg"]
+        grid_b = {m: r.boundary(m) for m in [*methods, *(["exact"] if stable is not None
+                                                         else [])]}
+        data["grid_boundaries"] = {m: [list(b) for b in v] for m, v in grid_b.items()}
+        limits = None
+        if o["refine"] and p.min < p.max:
+            limits = _refine(o["system"], p, o["xtol"])
+            data["limits"] = limits.to_dict()
+            files.append(w.csv(f"{a.name}_limits.csv", _LIMITS_HEADER, limit_rows(limits)))
+        summary += sweep_limits_summary(p, r, methods, grid_b, limits, stable)
+    else:
+        px, py = params
+        if stable is not None:
+            fig = chart(lambda: plot_sweep_stability_chart(r, units=(px.unit, py.unit),
+                                                           methods=methods, title=a.title))
+            stem = f"{a.name}_chart"
+        else:
+            fig = chart(lambda: plot_hierarchy(r, methods=methods, units=(px.unit, py.unit),
+                                               title=a.title))
+            stem = f"{a.name}_hierarchy"
+        charts.append(w.chart(stem, fig)[0])
+        files += [charts[-1], charts[-1][:-4] + ".svg"]
+        lines, along = sweep_two_parameter_summary(px, py, r, methods, stable)
+        summary += lines
+        data["along_first_parameter"] = along
+    return AnalysisResult(a.name, a.type, a.title or f"sweep over {', '.join(r.parameters)}",
+                          tuple(summary), tuple(files), tuple(charts), data, result=r,
+                          headline=sweep_headline(params, r, methods, data))
+
+
+def _refine(psys: Any, p: Any, xtol: float) -> Any:
+    from ..exact import stability_boundary
+
+    def family(t: float) -> Any:
+        return psys.at({p.name: t})
+
+    try:
+        return stability_boundary(family, p.min, p.max, n_grid=max(2, p.num), xtol=xtol)
+    except ValueError as exc:
+        raise ModelError(f"boundary search: {exc}") from None
+
+
+def limit_rows(b: Any) -> list[list[Any]]:
+    """Rows of ``<name>_limits.csv``: each criterion's limit and the exact boundary.
+
+    Parameters
+    ----------
+    b : StabilityBoundary
+
+    Returns
+    -------
+    list of list
+        ``limit, value, bracket_lo, bracket_hi, tolerance, note``.
+    """
+    rows = []
+    for m, lim in b.criteria.items():
+        lo, hi = lim.bracket if lim.bracket is not None else (None, None)
+        note = ("not certified at the start of the range" if lim.t is None else
+                "certified on the whole range" if lim.reached_hi else "bisection")
+        rows.append([m, lim.t, lo, hi, b.exact.xtol, note])
+    ex = b.exact
+    lo, hi = ex.bracket if ex.bracket is not None else (None, None)
+    rows.append(["exact", ex.t, lo, hi, ex.xtol,
+                 ex.direction if ex.found else
+                 f"no sign change ({'stable' if ex.stable_at_lo else 'unstable'} throughout)"])
+    return rows
