@@ -14,7 +14,7 @@ import pytest
 
 import asymdesign
 import asymdesign.cli as cli
-from asymdesign.cli import main
+from asymdesign.cli import commands, main
 from asymdesign.io import save_system
 from asymdesign.system import System
 from test_io import BAD_INPUTS, EXAMPLES, ROOT, BadInput
@@ -71,7 +71,7 @@ def test_os_error_from_loading_exits_2(
     def fail(path: Any) -> System:
         raise PermissionError(13, "Permission denied", str(path))
 
-    monkeypatch.setattr(cli, "load_system", fail)
+    monkeypatch.setattr(commands, "load_system", fail)
     code, out, err = run(capsys, "certify", TWO_DOF)
     assert code == 2 and out == ""
     assert_one_line_error(err, "Permission denied")
@@ -83,7 +83,7 @@ def test_multiline_messages_are_joined(
     def fail(path: Any) -> System:
         raise asymdesign.ModelError("first line\nsecond line")
 
-    monkeypatch.setattr(cli, "load_system", fail)
+    monkeypatch.setattr(commands, "load_system", fail)
     code, _, err = run(capsys, "certify", TWO_DOF)
     assert code == 2
     assert err == "asymdesign: error: first line second line\n"
@@ -93,7 +93,7 @@ def test_unexpected_exceptions_propagate(monkeypatch: pytest.MonkeyPatch) -> Non
     def boom(*args: Any, **kwargs: Any) -> None:
         raise RuntimeError("a bug")
 
-    monkeypatch.setattr(cli, "compare", boom)
+    monkeypatch.setattr(commands, "compare", boom)
     with pytest.raises(RuntimeError, match="a bug"):
         main(["certify", str(TWO_DOF)])
 

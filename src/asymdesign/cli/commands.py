@@ -10,10 +10,12 @@ from __future__ import annotations
 import argparse
 import math
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import Any
 
 from ..errors import ModelError
+from ..exact import compare
 from ..io import dumps_json, load_system
 from ..report import text_lines
 from .common import EXIT_CERTIFIED, EXIT_NOT_CERTIFIED, WEDGE_N, error
@@ -23,15 +25,18 @@ __all__ = ["COMMANDS", "certify", "demo", "derive", "design", "grasp", "study", 
 _WEDGE_ONLY = ("phi_max", "n", "mu", "plot")
 
 
-def _print(lines: list[str]) -> None:
-    for line in lines:
+def _emit(args: argparse.Namespace, payload: Callable[[], Any], lines: Callable[[], list[str]]
+          ) -> None:
+    """Print ``payload()`` as one JSON object with ``--json``, else the text ``lines()``."""
+    if args.json:
+        print(dumps_json(payload()), file=sys.stdout)
+        return
+    for line in lines():
         print(line, file=sys.stdout)
 
 
 def certify(args: argparse.Namespace) -> int:
     """``asymdesign certify FILE``: 0 certified, 1 not (or inconclusive), 2 invalid input."""
-    from ..exact import compare
-
     try:
         system = load_system(args.file)
     except (ModelError, OSError, ValueError) as exc:
@@ -42,14 +47,10 @@ def certify(args: argparse.Namespace) -> int:
     except ModelError as exc:
         return error(exc)
     chosen = comparison.best if args.method == "best" else comparison.certificates[args.method]
-    if args.json:
-        payload = comparison.to_dict()
-        payload["method"] = args.method
-        payload["certified"] = bool(chosen.certified)
-        print(dumps_json(payload), file=sys.stdout)
-    else:
-        _print(text_lines(comparison, file=args.file, name=system.name,
-                          requested=args.method, chosen=chosen))
+    _emit(args, lambda: {**comparison.to_dict(), "method": args.method,
+                         "certified": bool(chosen.certified)},
+          lambda: text_lines(comparison, file=args.file, name=system.name,
+                             requested=args.method, chosen=chosen))
     return EXIT_CERTIFIED if chosen.certified else EXIT_NOT_CERTIFIED
 
 
@@ -70,12 +71,9 @@ def derive(args: argparse.Namespace) -> int:
                 fh.write(study_latex(study.name, list(derivations.values())))
         except OSError as exc:
             return error(f"cannot write {args.latex}: {exc.strerror or exc}")
-    if args.json:
-        payload = {"name": study.name, "parameters": [p.name for p in study.system.params],
-                   "derivations": {m: d.to_dict() for m, d in derivations.items()}}
-        print(dumps_json(payload), file=sys.stdout)
-    else:
-        _print(derive_lines(study, derivations))
+    _emit(args, lambda: {"name": study.name, "parameters": [p.name for p in study.system.params],
+                         "derivations": {m: d.to_dict() for m, d in derivations.items()}},
+          lambda: derive_lines(study, derivations))
     return 0
 
 
@@ -88,10 +86,8 @@ def design(args: argparse.Namespace) -> int:
         result = run_design_study(study)
     except (ModelError, OSError) as exc:
         return error(exc)
-    if args.json:
-        print(dumps_json({"name": study.name, **result.to_dict()}), file=sys.stdout)
-    else:
-        _print(text_lines(result, study=study))
+    _emit(args, lambda: {"name": study.name, **result.to_dict()},
+          lambda: text_lines(result, study=study))
     return EXIT_CERTIFIED if result.ok and result.certificate is not None else EXIT_NOT_CERTIFIED
 
 
@@ -109,10 +105,7 @@ def grasp(args: argparse.Namespace) -> int:
         analysis = run_grasp_study(study)
     except (ModelError, OSError) as exc:
         return error(exc)
-    if args.json:
-        print(dumps_json(analysis.to_dict()), file=sys.stdout)
-    else:
-        _print(text_lines(analysis, file=args.target))
+    _emit(args, analysis.to_dict, lambda: text_lines(analysis, file=args.target))
     return 0
 
 
@@ -153,10 +146,8 @@ def _grasp_wedge(args: argparse.Namespace) -> int:
             plot_wedge(study, args.plot)
         except (OSError, ValueError) as exc:
             return error(f"cannot write {args.plot}: {exc}")
-    if args.json:
-        print(dumps_json(study.to_dict()), file=sys.stdout)
-    else:
-        _print(text_lines(study, w0=g0.description["wedge"], plot=args.plot))
+    _emit(args, study.to_dict,
+          lambda: text_lines(study, w0=g0.description["wedge"], plot=args.plot))
     return 0
 
 
@@ -220,10 +211,8 @@ def sweep(args: argparse.Namespace) -> int:
             result.to_csv(args.csv)
         except OSError as exc:
             return error(f"cannot write {args.csv}: {exc.strerror or exc}")
-    if args.json:
-        print(dumps_json({"name": study.name, **result.to_dict()}), file=sys.stdout)
-    else:
-        _print(text_lines(result, file=args.file, study=study, csv_path=args.csv))
+    _emit(args, lambda: {"name": study.name, **result.to_dict()},
+          lambda: text_lines(result, file=args.file, study=study, csv_path=args.csv))
     return 0
 
 
