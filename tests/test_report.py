@@ -1,0 +1,126 @@
+"""The printers (asymdesign.report), the analysis registry (asymdesign.studies), the hooks."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import pytest
+import sympy as sp
+
+import asymdesign
+from asymdesign import display
+from asymdesign.cli import main
+from asymdesign.report import fmt, method_label, set_text, text_lines
+from asymdesign.report.format import columns, degrees, md_table, percent, point_text
+
+ROOT = Path(__file__).resolve().parents[1]
+EXAMPLES = ROOT / "examples"
+
+
+@pytest.mark.parametrize(("x", "digits", "text"), [
+    (None, 6, "-"), (math.nan, 6, "nan"), (math.inf, 6, "inf"), (-math.inf, 6, "-inf"),
+    (1.0 / 3.0, 6, "0.333333"), (1.0 / 3.0, 8, "0.33333333"), (3, 6, "3"), (1e-12, 6, "1e-12"),
+])
+def test_fmt(x: float | None, digits: int, text: str) -> None:
+    assert fmt(x, digits) == text
+
+
+def test_percent_degrees_point() -> None:
+    assert percent(0.1234) == "12.3 %"
+    assert percent(None) == "-" and percent(math.inf) == "-"
+    assert degrees(math.pi / 4) == "45.0000 deg"
+    assert degrees(None) == "-"
+    assert point_text(["a", "b"], [1.5, 2.0]) == "a = 1.5, b = 2"
+    assert point_text(["a"], None) == "-"
+
+
+def test_method_label_is_one_map() -> None:
+    assert method_label("shapiro") == "Theorem 1 (shapiro)"
+    assert method_label("damping_weighted") == "damping-weighted"
+    assert method_label("exact") == "exact"
+    assert method_label("unknown") == "unknown"
+
+
+def test_set_text_brackets() -> None:
+    s = sp.Symbol("s")
+    half_open = sp.Interval.Ropen(0, sp.Rational(1, 3))
+    assert set_text(half_open, 6) == "[0, 0.333333)"
+    both = sp.Union(sp.Interval.open(-1, 0), sp.Interval(2, 3))
+    assert set_text(both) == "(-1, 0) U [2, 3]"
+    assert set_text(sp.FiniteSet(1, 2)) == "{1, 2}"
+    assert set_text(sp.S.EmptySet) == "empty"
+    assert set_text(sp.Interval(0, sp.oo)) == "[0, inf)"
+    from asymdesign.symbolic.sets import solve_inequalities
+
+    pset = solve_inequalities([1 - s], s, sp.Interval(0, 2))
+    assert set_text(pset, 6) == set_text(pset.set, 6)
+
+
+def test_tables() -> None:
+    assert columns([["a", "bb"], ["ccc", "d"]]) == ["a    bb", "ccc   d"]
+    assert md_table(["x", "y"], [[0.5, "a|b"]]) == ["| x | y |", "|---|---|", "| 0.5 | a\\|b |"]
+
+
+def test_text_lines_unknown_type() -> None:
+    with pytest.raises(TypeError, match="no text printer for int"):
+        text_lines(3)
+
+
+def test_derive_cli_prints_closed_ends(capsys: pytest.CaptureFixture[str]) -> None:
+    """The CLI and the study print a parameter set with the same printer: [0, a) for 0 <= s < a."""
+    assert main(["derive", str(EXAMPLES / "derive_two_dof.toml")]) == 0
+    out = capsys.readouterr().out
+    assert "  admissible s: [0, 0.321446)   [exact: Interval.Ropen(0, " in out
+    assert "  exactly stable s: [0, 1.47158)   [exact: Interval.Ropen(0, sqrt(26203)/110)]" in out
+
+
+def test_derivation_latex_goes_through_the_display_hook() -> None:
+    from asymdesign.report.latex import derivation_latex, derivation_latex_inline
+    from asymdesign.symbolic.study import load_derive_study, run_derive_study
+
+    d = next(iter(run_derive_study(load_derive_study(EXAMPLES / "derive_two_dof.toml")).values()))
+    assert d.to_latex() == derivation_latex(d)
+    assert d._repr_latex_() == derivation_latex_inline(d)
+
+
+def test_display_render_unknown() -> None:
+    with pytest.raises(LookupError, match="no printer 'nothing'"):
+        display.render("nothing", object())
+
+
+def test_old_paths_re_export() -> None:
+    import asymdesign.html as old_html
+    import asymdesign.report.html as new_html
+    import asymdesign.report.latex as new_latex
+    import asymdesign.symbolic.latex as old_latex
+
+    for name in old_html.__all__:
+        assert getattr(old_html, name) is getattr(new_html, name)
+    for name in old_latex.__all__:
+        assert getattr(old_latex, name) is getattr(new_latex, name)
+    assert asymdesign.report.fmt is fmt
+
+
+def test_analysis_registry() -> None:
+    import asymdesign.study as study
+    from asymdesign import studies
+
+    assert studies.ANALYSIS_TYPES == study.ANALYSIS_TYPES
+    assert studies.ANALYSIS_TYPES == ("certify", "sweep", "derive", "design", "grasp", "loci")
+    assert set(studies.RUNNERS) == set(studies.ANALYSIS_TYPES)
+    assert study.run_study is studies.run_study
+    assert study.StudyResult is studies.StudyResult
+    with pytest.raises(ValueError, match="already registered"):
+        studies.register("certify")(lambda *args: None)
+
+
+def test_wedge_phi_limit_is_the_friction_or_geometric_limit() -> None:
+    from asymdesign.grasp import wedge_params, wedge_phi_limit
+
+    p = wedge_params()
+    geo = math.atan(p["height"] / (p["length"] - p["x_c"]))
+    assert wedge_phi_limit(p) == min(math.atan(p["mu"]), geo) * (1.0 - 1e-6)
+    assert wedge_phi_limit(p, 0.1) == math.atan(0.1) * (1.0 - 1e-6)
+    steep = wedge_params(mu=50.0)
+    assert wedge_phi_limit(steep) == geo * (1.0 - 1e-6)
