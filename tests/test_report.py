@@ -124,3 +124,11 @@ def test_wedge_phi_limit_is_the_friction_or_geometric_limit() -> None:
     assert wedge_phi_limit(p, 0.1) == math.atan(0.1) * (1.0 - 1e-6)
     steep = wedge_params(mu=50.0)
     assert wedge_phi_limit(steep) == geo * (1.0 - 1e-6)
+
+
+def test_html_printers_are_registered() -> None:
+    from asymdesign.report.html import certificate_html
+
+    cert = asymdesign.certify(asymdesign.System([[1.0]], [[1.0]], [[1.0]]))
+    assert display.render("certificate_html", cert) == certificate_html(cert)
+    assert display.render("certificate_html", cert) == cert._repr_html_()

@@ -9,13 +9,15 @@
 * :mod:`asymdesign.report.html` — notebook summaries (``_repr_html_``).
 * :mod:`asymdesign.report.latex` — LaTeX of derivations (``to_latex``, ``_repr_latex_``).
 
-Importing this package registers the LaTeX printers of derivations with
-:mod:`asymdesign.display` (the derivations sit in a lower layer and never import a printer).
+Importing this package registers with :mod:`asymdesign.display` the printers that results of
+lower layers use (they never import a printer): ``derivation_latex``,
+``derivation_latex_inline``, ``certificate_html``, ``design_result_html`` and ``sweep_html``.
 """
 
 from typing import Any
 
 from .. import display
+from . import html
 from .format import (
     METHOD_LABELS,
     columns,
@@ -57,3 +59,6 @@ def _derivation_latex_inline(d: Any) -> str:
 
 display.register("derivation_latex", _derivation_latex)
 display.register("derivation_latex_inline", _derivation_latex_inline)
+display.register("certificate_html", html.certificate_html)
+display.register("design_result_html", html.design_result_html)
+display.register("sweep_html", html.sweep_html)
