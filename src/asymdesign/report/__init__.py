@@ -18,31 +18,10 @@ from typing import Any
 
 from .. import display
 from . import html
-from .format import (
-    METHOD_LABELS,
-    columns,
-    degrees,
-    fmt,
-    md_table,
-    method_label,
-    percent,
-    point_text,
-    set_text,
-)
+from .format import fmt, method_label, set_text
 from .text import text_lines
 
-__all__ = [
-    "METHOD_LABELS",
-    "columns",
-    "degrees",
-    "fmt",
-    "md_table",
-    "method_label",
-    "percent",
-    "point_text",
-    "set_text",
-    "text_lines",
-]
+__all__ = ["fmt", "method_label", "set_text", "text_lines"]
 
 
 def _derivation_latex(d: Any) -> str:
