@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import asymdesign as ad
-from asymdesign import batch, criteria, examples
+from asymdesign import batch, criteria, examples, files, study
 from asymdesign.criteria import shapiro
 
 
@@ -108,3 +108,44 @@ def _stack(t):
 
 def test_registry_restored_after_toy() -> None:
     assert "toy_double" not in ad.METHODS
+
+
+STUDY = """\
+name = "toy"
+[parameters]
+s = { min = 0, max = 0.3, num = 7, value = 0.05 }
+[system]
+M  = [[1, 0], [0, 2]]
+Kd = [["2/5", "1/10"], ["1/10", "3/10"]]
+Kp = [[3, "s - 1/2"], ["-s - 1/2", 2]]
+[[analysis]]
+type = "certify"
+name = "points"
+at = [{ s = 0.05 }]
+[[analysis]]
+type = "sweep"
+name = "grid"
+"""
+
+
+def test_toy_reaches_the_cli_table(toy, tmp_path, capsys) -> None:
+    from asymdesign.cli import main
+
+    path = tmp_path / "two_dof.json"
+    files.save_system(examples.two_dof(0.01), path)
+    assert main(["certify", str(path), "--method", "toy_double"]) == 0
+    out = capsys.readouterr().out
+    row = next(line for line in out.splitlines() if line.startswith("toy_double"))
+    assert row.startswith("toy_double *") and row.rstrip().endswith("certified")
+    assert any(line.startswith("shapiro") for line in out.splitlines())
+
+
+def test_toy_reaches_the_study_report(toy, tmp_path) -> None:
+    path = tmp_path / "toy.toml"
+    path.write_text(STUDY, encoding="utf-8")
+    result = study.run_study(path, tmp_path / "out", quiet=True)
+    report = (tmp_path / "out" / "report.md").read_text(encoding="utf-8")
+    assert "toy (2 x Theorem 1)" in report
+    results = (tmp_path / "out" / "results.json").read_text(encoding="utf-8")
+    assert "toy_double" in results
+    assert result.analyses

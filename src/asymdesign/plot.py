@@ -48,7 +48,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .criteria import METHODS, criteria
+from .criteria import METHODS, VERDICTS_BY_STRENGTH, criteria, get
 from .errors import ModelError
 from .exact import eigenvalues
 from .system import System
@@ -77,18 +77,21 @@ __all__ = [
 #: point is a bug in a certificate (both are proven sound); the charts draw it, never hide it.
 BUG_LABEL = "CERTIFIED BUT UNSTABLE (bug)"
 
-#: (label, colour) of each method.
-_METHOD_STYLE: dict[str, tuple[str, str]] = {
-    "shapiro": ("Theorem 1", "tab:blue"),
-    "damping_weighted": ("damping-weighted", "tab:orange"),
-}
-#: the certificate ratio of each method, for legends
-_RATIO_TEXT = {"shapiro": "gamma / (beta sqrt(alpha))", "damping_weighted": "gamma_d / sqrt(alpha)"}
+def _style(method: str) -> tuple[str, str]:
+    """(legend label, colour) of a registered criterion."""
+    c = get(method)
+    return c.short_label, c.color
+
+
+def _ratio_text(method: str) -> str:
+    return get(method).ratio_text
+
+
 _EXACT_COLOUR = "tab:red"
 _BUG_STYLE = {"marker": "x", "color": "red", "markersize": 9, "markeredgewidth": 2.2,
               "linestyle": "none", "zorder": 6}
-#: Verdict strings of a sweep result (``docs/theory.md``, plus "invalid" for a failed model).
-VERDICTS = ("certified", "inconclusive", "not certified", "not applicable", "invalid")
+#: Verdict strings of a sweep result, strongest first (plus "invalid" for a failed model).
+VERDICTS = VERDICTS_BY_STRENGTH
 _RATIO_CLIP = 10.0  # ratios above this are all "far from certified" for contouring
 
 
@@ -340,11 +343,11 @@ def plot_margin(
     margin = quantity == "margin"
     finite_y: list[np.ndarray] = []
     for m, ratio in r.items():
-        label, colour = _METHOD_STYLE[m]
+        label, colour = _style(m)
         y = 1.0 - ratio if margin else ratio.copy()
         y[~np.isfinite(y)] = np.nan
         finite_y.append(y[np.isfinite(y)])
-        text = f"1 - {_RATIO_TEXT[m]}" if margin else _RATIO_TEXT[m]
+        text = f"1 - {_ratio_text(m)}" if margin else _ratio_text(m)
         ax.plot(v, y, color=colour, lw=1.8, marker="." if v.size <= 60 else None,
                 label=f"{label}: {text}", gid=f"curve-{m}")
     threshold = 0.0 if margin else 1.0
@@ -353,7 +356,7 @@ def plot_margin(
                else "ratio = 1 (certification threshold)")
 
     for m, ratio in r.items():
-        label, colour = _METHOD_STYLE[m]
+        label, colour = _style(m)
         crossings = boundary_positions(v, c[m], 1.0 - ratio, ~np.isnan(ratio))
         for i, (pos, direction) in enumerate(crossings):
             verb = "stops certifying" if direction == "lost" else "starts certifying"
@@ -594,7 +597,7 @@ def plot_stability_chart(
 
     handles: list[Any] = []
     if np.any(codes == 2):
-        which = " / ".join(_METHOD_STYLE[m][0] for m in cert)
+        which = " / ".join(_style(m)[0] for m in cert)
         handles.append(_patch(_REGION_COLOURS["certified"], f"certified ({which})"))
     if np.any(gap):
         handles.append(_patch(_REGION_COLOURS["gap"], "stable, not certified",
@@ -604,7 +607,7 @@ def plot_stability_chart(
     if np.any(bad):
         handles.append(_patch(_REGION_COLOURS["invalid"], "invalid model"))
     for m, c in cert.items():
-        label, colour = _METHOD_STYLE[m]
+        label, colour = _style(m)
         if rat is not None:
             field, level = np.clip(rat[m], 0.0, _RATIO_CLIP), 1.0
         else:
@@ -913,7 +916,7 @@ def _hierarchy_bands(ax: Any, v: np.ndarray, verdicts: Mapping[str, np.ndarray],
     labels = [c[0] for c in _BAND_CATEGORIES]
     code_of = {lab: k for k, lab in enumerate(labels)}
     rows = [np.array([code_of[s] for s in verdicts[m]]) for m in verdicts]
-    row_names = [_METHOD_STYLE[m][0] for m in verdicts]
+    row_names = [_style(m)[0] for m in verdicts]
     if sa is not None:
         rows.append(np.where(np.isnan(sa), code_of["invalid"],
                              np.where(sa < 0.0, code_of["exact: stable"],

@@ -120,10 +120,11 @@ class SweepResult:
         return int(np.prod(self.shape, dtype=np.int64))
 
     def _repr_html_(self) -> str:
-        """HTML summary for notebooks (:func:`asymdesign.html.sweep_html`)."""
-        from .html import sweep_html
+        """HTML summary for notebooks (:func:`asymdesign.report.html.sweep_html`, registered
+        with :mod:`asymdesign.display`)."""
+        from .display import render
 
-        return sweep_html(self)
+        return render("sweep_html", self)
 
     def to_dict(self) -> dict[str, Any]:
         """Plain-Python values (nested lists of the grid shape; see ``io.dumps_json``)."""

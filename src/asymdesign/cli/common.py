@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import sys
 
-from ..criteria import METHODS
+from ..criteria import CriterionNames
 
 __all__ = [
     "EXIT_BROKEN_PIPE",
@@ -23,8 +23,8 @@ EXIT_INVALID = 2
 EXIT_BROKEN_PIPE = 141  # 128 + SIGPIPE, what a shell reports for a process killed by SIGPIPE
 
 PROG = "asymdesign"
-#: ``--method`` choices: every criterion and ``best``.
-METHOD_CHOICES = ("best", *METHODS)
+#: ``--method`` choices: ``best`` and every registered criterion (a live view of the registry).
+METHOD_CHOICES = CriterionNames(with_best=True, best_first=True)
 #: Default number of sampled head angles of ``asymdesign grasp wedge``.
 WEDGE_N = 41
 

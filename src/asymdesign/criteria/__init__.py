@@ -50,6 +50,7 @@ from .invariants import (
 from .registry import (
     BEST,
     VERDICTS,
+    VERDICTS_BY_STRENGTH,
     Criterion,
     CriterionNames,
     check_method,
@@ -78,6 +79,7 @@ __all__ = [
     "SPARSE_AUTO_MAX_DENSITY",
     "SPARSE_AUTO_MIN_N",
     "VERDICTS",
+    "VERDICTS_BY_STRENGTH",
     "Certificate",
     "Criterion",
     "CriterionNames",

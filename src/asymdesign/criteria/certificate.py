@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 
+from ..display import render
 from ..system import System
 from .invariants import InputError, Invariants, invariants
 from .registry import BEST, CriterionNames, check_method, decide, get, names
@@ -80,10 +81,9 @@ class Certificate:
         return asdict(self)
 
     def _repr_html_(self) -> str:
-        """HTML table for notebooks (:func:`asymdesign.html.certificate_html`)."""
-        from ..html import certificate_html
-
-        return certificate_html(self)
+        """HTML table for notebooks (:func:`asymdesign.report.html.certificate_html`, registered
+        with :mod:`asymdesign.display`)."""
+        return render("certificate_html", self)
 
     @property
     def verdict(self) -> str:

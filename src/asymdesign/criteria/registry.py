@@ -32,8 +32,9 @@ import numpy as np
 from ..errors import ModelError
 from .rounding import RATIO_ROUNDING, maximum, where
 
-__all__ = ["BEST", "VERDICTS", "Criterion", "CriterionNames", "check_method", "criteria",
-           "decide", "get", "labels", "names", "register", "unregister"]
+__all__ = ["BEST", "VERDICTS", "VERDICTS_BY_STRENGTH", "Criterion", "CriterionNames",
+           "check_method", "criteria", "decide", "get", "labels", "names", "register",
+           "unregister"]
 
 #: The pseudo-method that asks for every criterion and reports the strongest.
 BEST = "best"
@@ -41,6 +42,9 @@ BEST = "best"
 #: marks an item of a batch whose matrices are not valid.
 VERDICTS: tuple[str, ...] = ("certified", "not certified", "inconclusive", "not applicable",
                              "invalid")
+#: The same words from the strongest verdict to the weakest, for legends and colour scales.
+VERDICTS_BY_STRENGTH: tuple[str, ...] = ("certified", "inconclusive", "not certified",
+                                         "not applicable", "invalid")
 
 Interval = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
 
@@ -160,11 +164,14 @@ class CriterionNames(Sequence[str]):
     """A live, read-only view of the registered names (``METHODS``): ``in``, iteration,
     indexing and comparison with tuples see criteria registered after import."""
 
-    def __init__(self, with_best: bool = False) -> None:
+    def __init__(self, with_best: bool = False, best_first: bool = False) -> None:
         self._with_best = with_best
+        self._best_first = best_first
 
     def _names(self) -> tuple[str, ...]:
-        return (*names(), BEST) if self._with_best else names()
+        if not self._with_best:
+            return names()
+        return (BEST, *names()) if self._best_first else (*names(), BEST)
 
     def __getitem__(self, i: Any) -> Any:
         return self._names()[i]

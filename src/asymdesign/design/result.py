@@ -123,10 +123,11 @@ class DesignResult:
         return self.objective / self.exact.objective
 
     def _repr_html_(self) -> str:
-        """HTML table for notebooks (:func:`asymdesign.html.design_result_html`)."""
-        from ..html import design_result_html
+        """HTML table for notebooks (:func:`asymdesign.report.html.design_result_html`,
+        registered with :mod:`asymdesign.display`)."""
+        from ..display import render
 
-        return design_result_html(self)
+        return render("design_result_html", self)
 
     def to_dict(self) -> dict[str, Any]:
         def arr(a):

@@ -13,10 +13,10 @@ import math
 from collections.abc import Sequence
 from typing import Any
 
+from ..criteria import labels
 from ..files import format_number
 
 __all__ = [
-    "METHOD_LABELS",
     "columns",
     "degrees",
     "fmt",
@@ -27,10 +27,6 @@ __all__ = [
     "set_text",
 ]
 
-#: Readable label of each criterion (and of the pseudo-methods ``best`` and ``exact``).
-METHOD_LABELS: dict[str, str] = {"shapiro": "Theorem 1 (shapiro)",
-                                 "damping_weighted": "damping-weighted",
-                                 "best": "best", "exact": "exact"}
 
 
 def method_label(method: str) -> str:
@@ -45,7 +41,7 @@ def method_label(method: str) -> str:
     -------
     str
     """
-    return METHOD_LABELS.get(method, method)
+    return {**labels(), "exact": "exact"}.get(method, method)
 
 
 #: A number with ``digits`` significant digits; ``-`` for None, ``nan``, ``inf``, ``-inf``

@@ -21,6 +21,7 @@ from typing import Any
 
 import numpy as np
 
+from ..criteria import VERDICTS_BY_STRENGTH, get, names
 from .format import fmt, method_label
 
 __all__ = [
@@ -153,8 +154,7 @@ def certificate_html(cert: Any, *, title: str | None = None) -> str:
         damping-weighted bound, docs/theory.md).
     """
     method = str(cert.method)
-    criterion = {"shapiro": "gamma < beta*sqrt(alpha)",
-                 "damping_weighted": "gamma_d < sqrt(alpha)"}.get(method, "")
+    criterion = get(method).condition if method in names() else ""
     rows: list[tuple[str, Any]] = [
         ("verdict", verdict_badge(cert.verdict)),
         ("method", method_label(method)),
@@ -237,7 +237,7 @@ def design_result_html(result: Any, *, title: str | None = None) -> str:
     return _box(f"{head} {verdict_badge(result.status)}", body)
 
 
-_VERDICTS = ("certified", "inconclusive", "not certified", "not applicable", "invalid")
+_VERDICTS = VERDICTS_BY_STRENGTH
 
 
 def _get(obj: Any, name: str, default: Any = None) -> Any:

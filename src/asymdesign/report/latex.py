@@ -8,6 +8,7 @@ from typing import TYPE_CHECKING
 
 import sympy as sp
 
+from ..criteria import get
 from ..symbolic.sets import ParameterSet, interval_list
 
 if TYPE_CHECKING:
@@ -16,10 +17,6 @@ if TYPE_CHECKING:
 __all__ = ["derivation_latex", "derivation_latex_inline", "set_latex", "study_latex", "tex"]
 
 _NAMES = {"M": "M", "Kd": "K_d", "Kp": "K_p"}
-_METHOD_TITLES = {
-    "shapiro": r"Theorem~1: $\gamma < \beta\sqrt{\alpha}$",
-    "damping_weighted": r"damping-weighted bound: $\gamma_d = \rho(K_d^{-1}K_a) < \sqrt{\alpha}$",
-}
 
 
 def _num(x: sp.Expr, digits: int = 12) -> str:
@@ -111,7 +108,7 @@ def _body(d: Derivation) -> list[str]:
     figs = _figures(d)
     if figs:
         out += [r"\begin{align*}", (r" \\" + "\n").join(figs), r"\end{align*}"]
-    out.append(rf"\noindent Criterion ({_METHOD_TITLES[d.method]}), eigenvalue-free form:")
+    out.append(rf"\noindent Criterion ({get(d.method).title_tex}), eigenvalue-free form:")
     if d.conditions:
         out += [r"\begin{align*}",
                 (r" \\" + "\n").join(f"{tex(c)} &> 0" for c in d.conditions),

@@ -17,6 +17,7 @@ from collections.abc import Mapping
 from functools import singledispatch
 from typing import Any
 
+from ..criteria import VERDICTS
 from ..exact import Comparison
 from ..sweep import SweepResult
 from .format import columns, degrees, fmt, point_text, set_text
@@ -25,8 +26,8 @@ __all__ = ["WEDGE_ROWS", "comparison_table", "derive_lines", "text_lines"]
 
 #: Rows of the wedge table the command line shows (evenly spread over the sampled angles).
 WEDGE_ROWS = 13
-#: Verdict words in the order of the sweep summary's columns.
-_SWEEP_WORDS = ("certified", "not certified", "inconclusive", "not applicable", "invalid")
+#: Verdict words in the order of the sweep summary's columns (the verdict codes' order).
+_SWEEP_WORDS = VERDICTS
 
 
 @singledispatch
