@@ -20,7 +20,7 @@ import scipy.linalg as la
 
 import asymdesign as ad
 from _systems import random_orthogonal, random_skew
-from asymdesign import exact
+from asymdesign import spectrum
 from asymdesign.exact import REFERENCE_RTOL, AbscissaEstimate, abscissa_with_error
 
 J2 = np.array([[0.0, 1.0], [-1.0, 0.0]])
@@ -195,7 +195,7 @@ def _failing_eigvals(real, fail_pencil: bool, fail_standard: bool):
                                     ad.System(GGEV_M, GGEV_KD, GGEV_KP), reviewer_system(1.2e-10)])
 def test_failing_qz_falls_back_to_the_whitened_path(monkeypatch, system):
     expected = ad.spectral_abscissa(system, "whitened")
-    monkeypatch.setattr(exact.la, "eigvals", _failing_eigvals(la.eigvals, True, False))
+    monkeypatch.setattr(spectrum.la, "eigvals", _failing_eigvals(la.eigvals, True, False))
     assert ad.spectral_abscissa(system, "pencil") == expected
     lam = ad.eigenvalues(system)
     assert lam.shape == (4,) and np.all(np.isfinite(lam))
@@ -204,13 +204,13 @@ def test_failing_qz_falls_back_to_the_whitened_path(monkeypatch, system):
 def test_failing_qr_falls_back_to_the_pencil(monkeypatch):
     s = ad.System(np.eye(2), 0.1 * np.eye(2), np.eye(2) + 0.02 * J2)
     expected = ad.spectral_abscissa(s, "pencil")
-    monkeypatch.setattr(exact.la, "eigvals", _failing_eigvals(la.eigvals, False, True))
+    monkeypatch.setattr(spectrum.la, "eigvals", _failing_eigvals(la.eigvals, False, True))
     assert ad.spectral_abscissa(s, "whitened") == expected
 
 
 def test_both_paths_failing_raise_model_error(monkeypatch):
     s = ad.System(np.eye(2), 0.1 * np.eye(2), np.eye(2) + 0.02 * J2)
-    monkeypatch.setattr(exact.la, "eigvals", _failing_eigvals(la.eigvals, True, True))
+    monkeypatch.setattr(spectrum.la, "eigvals", _failing_eigvals(la.eigvals, True, True))
     for method in ("pencil", "whitened"):
         with pytest.raises(ad.ModelError, match=r"could not be computed.*ggev"):
             ad.spectral_abscissa(s, method)
@@ -222,12 +222,12 @@ def test_failing_accurate_path(monkeypatch):
     """QZ and QR with eigenvectors failing: abscissa_with_error raises ModelError, and
     eigenvalues keeps the plain spectrum when its refinement cannot run."""
     s = reviewer_system(1.2e-10)
-    plain = exact._spectrum(exact._equilibrate(s), "pencil")
+    plain = spectrum.scaled_spectrum(spectrum.equilibrate(s), "pencil")
 
     def fail(*args, **kwargs):
         raise la.LinAlgError("eig algorithm (geev) did not converge")
 
-    monkeypatch.setattr(exact.la, "eig", fail)
+    monkeypatch.setattr(spectrum.la, "eig", fail)
     with pytest.raises(ad.ModelError, match="could not be computed"):
         abscissa_with_error(s)
     assert ad.spectral_abscissa(s) == plain.real.max()  # unrefined, but an answer
