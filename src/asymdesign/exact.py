@@ -20,9 +20,9 @@ from typing import Any
 
 import numpy as np
 import scipy.linalg as la
-from scipy.optimize import brentq
 
 from .criteria import DEFAULT_RTOL, METHODS, Certificate, best_of, certificates, certify
+from .scan import CriterionLimit, scan_limit
 from .sparse import SparseSpectrumEstimate
 from .sparse import rightmost_eigenvalues as sparse_rightmost_eigenvalues
 from .spectrum import (
@@ -175,34 +175,6 @@ def compare(system: System, *, rtol: float = DEFAULT_RTOL) -> Comparison:
 # one-parameter boundaries
 # ---------------------------------------------------------------------------------------------
 @dataclass(frozen=True)
-class CriterionLimit:
-    """Largest ``t`` certified by one criterion, scanning up from ``lo``.
-
-    Attributes
-    ----------
-    method : str
-    t : float or None
-        Largest parameter found with ``[lo, t]`` certified at every grid point and at ``t`` itself
-        (``t`` is verified certified); ``None`` when ``lo`` is not certified.
-    bracket : tuple of float or None
-        ``(t, t_fail)``: ``t_fail`` the nearest parameter found not certified (``None`` entries
-        if the whole range is certified).
-    reached_hi : bool
-        True when every grid point up to ``hi`` is certified.
-    """
-
-    method: str
-    t: float | None
-    bracket: tuple[float, float] | None
-    reached_hi: bool
-
-    def to_dict(self) -> dict[str, Any]:
-        out = asdict(self)
-        out["bracket"] = None if self.bracket is None else list(self.bracket)
-        return out
-
-
-@dataclass(frozen=True)
 class ExactCrossing:
     """First sign change of the spectral abscissa on the grid, refined by Brent's method.
 
@@ -266,45 +238,27 @@ class StabilityBoundary:
 
 def _criterion_limit(family: Callable[[float], System], grid: np.ndarray, method: str,
                      rtol: float, xtol: float) -> CriterionLimit:
-    def ok(t: float) -> bool:
-        return certify(family(t), method, rtol=rtol).certified
+    def test(t: float) -> str:
+        return "" if certify(family(t), method, rtol=rtol).certified else "not certified"
 
-    if not ok(float(grid[0])):
-        return CriterionLimit(method, None, None, False)
-    good = float(grid[0])
-    bad = None
-    for t in grid[1:]:
-        if ok(float(t)):
-            good = float(t)
-        else:
-            bad = float(t)
-            break
-    if bad is None:
-        return CriterionLimit(method, good, None, True)
-    while bad - good > xtol * max(1.0, abs(good)):
-        mid = 0.5 * (good + bad)
-        if ok(mid):
-            good = mid
-        else:
-            bad = mid
-    return CriterionLimit(method, good, (good, bad), False)
+    return scan_limit(test, grid, xtol=xtol, method=method, explain=False)
 
 
 def _exact_crossing(abscissa: Callable[[float], float], grid: np.ndarray, values: np.ndarray,
                     xtol: float) -> ExactCrossing:
     stable = values < 0.0
     stable_at_lo = bool(stable[0])
-    change = np.nonzero(stable != stable[0])[0]
-    if change.size == 0:
+    side = dict(zip(grid.tolist(), stable.tolist(), strict=True))
+
+    def same_side(t: float) -> str:
+        return "" if side[t] == stable_at_lo else "sign change"
+
+    lim = scan_limit(same_side, grid, xtol=xtol, refine="root", value=abscissa,
+                     test_start=False, explain=False)
+    if lim.reached_hi:
         return ExactCrossing(False, None, None, xtol, "none", stable_at_lo)
-    k = int(change[0])
-    a, b = float(grid[k - 1]), float(grid[k])
     direction = "loses stability" if stable_at_lo else "gains stability"
-    if values[k] == 0.0:
-        root = b
-    else:
-        root = float(brentq(abscissa, a, b, xtol=xtol, rtol=4 * np.finfo(float).eps))
-    return ExactCrossing(True, root, (a, b), xtol, direction, stable_at_lo)
+    return ExactCrossing(True, lim.t, lim.bracket, xtol, direction, stable_at_lo)
 
 
 def stability_boundary(

@@ -31,10 +31,11 @@ from typing import Any
 import numpy as np
 import scipy.linalg as la
 import sympy as sp
-from scipy.optimize import Bounds, brentq, minimize
+from scipy.optimize import Bounds, minimize
 
 from ..errors import ModelError
 from ..exact import spectral_abscissa
+from ..scan import Limit, brent_refine, scan_limit
 from ..system import System
 from .family import AffineFamily, LinearConstraints
 from .result import ExactOptimum
@@ -56,7 +57,6 @@ METHOD_LIENARD_CHIPART = "lienard-chipart + ipopt"
 METHOD_DERIVATIVE_FREE = "derivative-free"
 
 _METHODS = ("auto", "bracket", "lienard-chipart", "derivative-free")
-_MACHINE_EPS = float(np.finfo(np.float64).eps)
 #: Largest number of degrees of freedom for which ``method="auto"`` uses Liénard–Chipart.
 LIENARD_CHIPART_MAX_N = 3
 #: Default artificial bound: ``radius = RADIUS_FACTOR * max(1, max|start|, max scale)``.
@@ -99,67 +99,22 @@ def _check_eps(eps: float) -> float:
     return eps
 
 
-def _refine(value: Callable[[float], float], good: float, bad: float,
-            xtol: float) -> tuple[float, float]:
-    """Shrink ``[good, bad]`` (``value(good) <= 0 < value(bad)``, either order) by Brent's method.
-
-    Returns ``(s, u)`` with ``value(s) <= 0`` and ``value(u) > 0`` evaluated, ``s`` the last good
-    point before the first bad one seen from ``good``, ``|u - s|`` within ``xtol`` (plus
-    ``4 eps_mach |s|``) unless the sign changes more than once inside.
-    """
-    evals: dict[float, float] = {}
-
-    def f(t: float) -> float:
-        v = value(t)
-        v = v if math.isfinite(v) else 1.0  # invalid systems count as unstable
-        evals[t] = v
-        return v
-
-    for _ in range(50):
-        if abs(bad - good) <= 2.0 * (xtol + 4.0 * _MACHINE_EPS * max(abs(good), abs(bad))):
-            break
-        lo, hi = (good, bad) if good < bad else (bad, good)
-        try:
-            brentq(f, lo, hi, xtol=xtol, rtol=4.0 * _MACHINE_EPS, maxiter=200)
-        except (ValueError, RuntimeError):
-            pass
-        sgn = 1.0 if bad > good else -1.0
-        inside = sorted((t for t in evals if sgn * (t - good) > 0 and sgn * (bad - t) > 0),
-                        key=lambda t: sgn * (t - good))
-        new_good, new_bad = good, bad
-        for t in inside:
-            if evals[t] > 0.0:
-                new_bad = t
-                break
-            new_good = t
-        if (new_good, new_bad) == (good, bad):
-            break
-        good, bad = new_good, new_bad
-    return good, bad
-
-
-@dataclass(frozen=True)
-class _March:
-    """Outcome of a 1-D scan: ``t`` verified good, ``bad`` the nearest bad point (or None)."""
-
-    t: float
-    bad: float | None
-    grid_bracket: tuple[float, float] | None
-
-
 def _march(value: Callable[[float], float], start: float, end: float, n_grid: int,
-           xtol: float) -> _March:
-    """Scan ``linspace(start, end, n_grid)`` (``start`` known good) for the first bad point."""
-    prev = start
+           xtol: float) -> Limit:
+    """Scan ``linspace(start, end, n_grid)`` (``start`` known good) for the first point with
+    ``value > 0`` and refine it by Brent's method (:func:`asymdesign.scan.scan_limit`).
+
+    ``t`` is verified good; ``bracket = (t, bad)`` with ``bad`` evaluated, or ``None`` when the
+    whole grid is good (then ``t = end``).
+    """
     if end == start:
-        return _March(start, None, None)
-    for t in np.linspace(start, end, n_grid)[1:]:
-        t = float(t)
-        if not value(t) <= 0.0:
-            s, u = _refine(value, prev, t, xtol)
-            return _March(s, u, (prev, t))
-        prev = t
-    return _March(float(end), None, None)
+        return Limit("exact", start, None, True)
+
+    def test(t: float) -> str:
+        return "" if value(t) <= 0.0 else "unstable"
+
+    return scan_limit(test, np.linspace(start, end, n_grid), xtol=xtol, method="exact",
+                      refine="brent", value=value, test_start=False, explain=False)
 
 
 def _fmt_bracket(br: tuple[float, float]) -> str:
@@ -228,17 +183,17 @@ def exact_max_scale(
             f"(spectral abscissa {v0 - eps:.6g})")
     res = _march(value, t0, hi, n_grid, xtol)
     sa = value(res.t) - eps
-    if res.bad is None:
+    if res.bracket is None:
         return ExactOptimum(np.array([res.t]), res.t, METHOD_BRACKET, "optimal", sa, eps, None,
                             "stable up to hi (grid)")
     assert res.grid_bracket is not None
     msg = (f"first crossing of spectral abscissa = -eps on the {n_grid}-point grid from "
            f"{t0:g} in {_fmt_bracket(res.grid_bracket)}, refined by Brent (xtol {xtol:g}) to "
-           f"{_fmt_bracket((res.t, res.bad))}")
-    if not math.isfinite(value(res.bad)):
+           f"{_fmt_bracket(res.bracket)}")
+    if not math.isfinite(value(res.bracket[1])):
         msg += "; the system is invalid (ModelError) beyond"
     return ExactOptimum(np.array([res.t]), res.t, METHOD_BRACKET, "optimal", sa, eps,
-                        (res.t, res.bad), msg)
+                        res.bracket, msg)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -346,7 +301,7 @@ class _Problem:
                 break
             if g(theta) <= 0.0:
                 if prev_bad is not None:
-                    theta, _ = _refine(g, theta, prev_bad, xtol)
+                    theta, _ = brent_refine(g, theta, prev_bad, xtol)
                 return point(theta)
             prev_bad = theta
         return None
@@ -374,7 +329,7 @@ class _Problem:
             if g(theta) <= 0.0:
                 good = theta
             else:
-                good, _ = _refine(g, good, theta, xtol)
+                good, _ = brent_refine(g, good, theta, xtol)
                 break
         x = point(good)
         return x if good > 0.0 and self.verified(x) else x_v
@@ -758,7 +713,7 @@ def _exact_1d(prob: _Problem, n_grid: int, xtol: float) -> ExactOptimum:
 
     if math.isfinite(end):
         res = _march(value, x0, end, n_grid, xtol)
-        if res.bad is None:
+        if res.bracket is None:
             return _result(prob, np.array([res.t]), METHOD_BRACKET, "optimal",
                            f"stable up to the bound x = {end:.15g} ({n_grid}-point grid)")
     else:
@@ -768,19 +723,19 @@ def _exact_1d(prob: _Problem, n_grid: int, xtol: float) -> ExactOptimum:
         while True:
             nxt = x0 + sgn * min(step, limit)
             res = _march(value, reach, nxt, n_grid, xtol)
-            if res.bad is not None or step >= limit:
+            if res.bracket is not None or step >= limit:
                 break
             reach, step = nxt, step * 10.0
-        if res.bad is None:
+        if res.bracket is None:
             return _result(prob, np.array([res.t]), METHOD_BRACKET, "unbounded", (
                 f"unbounded: exactly stable (abscissa <= -eps) on decade grids of {n_grid} "
                 f"points from {x0:g} to {res.t:.6g} (10x the bound {prob.radius:.3g}); "
                 f"objective {c * res.t:.6g}"))
-    assert res.grid_bracket is not None and res.bad is not None
+    assert res.grid_bracket is not None and res.bracket is not None
     msg = (f"first crossing of spectral abscissa = -eps on the grid in "
            f"{_fmt_bracket(res.grid_bracket)}, refined by Brent (xtol {xtol:g}) to "
-           f"{_fmt_bracket((res.t, res.bad))}")
-    return _result(prob, np.array([res.t]), METHOD_BRACKET, "optimal", msg, (res.t, res.bad))
+           f"{_fmt_bracket(res.bracket)}")
+    return _result(prob, np.array([res.t]), METHOD_BRACKET, "optimal", msg, res.bracket)
 
 
 def exact_optimum(

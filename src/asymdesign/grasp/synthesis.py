@@ -78,6 +78,7 @@ from ..design.exact import exact_max_scale, exact_optimum_nonlinear
 from ..design.result import ExactOptimum
 from ..errors import ModelError
 from ..exact import spectral_abscissa
+from ..scan import ScaleLimit, scan_limit
 from ..system import System
 from .contact import HertzLinearContact, HertzWaltonContact, LinearContact
 from .planar import (
@@ -220,35 +221,6 @@ class _Builder:
 # max_preload
 # ---------------------------------------------------------------------------------------------
 @dataclass(frozen=True)
-class ScaleLimit:
-    """Largest scale ``t`` with a property on every grid point of ``[start, t]`` and at ``t``.
-
-    Attributes
-    ----------
-    method : str
-        The criterion (``"shapiro"``, ``"damping_weighted"``) or ``"valid"`` (the grasp builds).
-    t : float or None
-        The limit, verified (``None`` when ``start`` itself fails).
-    bracket : tuple of float or None
-        ``(t, t_fail)``, both evaluated (``None`` when the whole range passes).
-    reached_hi : bool
-    failure : str
-        Why ``t_fail`` fails: ``"not certified (...)"`` or ``"invalid grasp: ..."``.
-    """
-
-    method: str
-    t: float | None
-    bracket: tuple[float, float] | None
-    reached_hi: bool
-    failure: str = ""
-
-    def to_dict(self) -> dict[str, Any]:
-        return {"method": self.method, "t": self.t,
-                "bracket": None if self.bracket is None else list(self.bracket),
-                "reached_hi": self.reached_hi, "failure": self.failure}
-
-
-@dataclass(frozen=True)
 class PreloadResult:
     """Outcome of :func:`max_preload`.
 
@@ -317,29 +289,6 @@ def scale_preload(contacts: Sequence[FingerContact], kind: str, t: float
     if kind == "force":
         return [replace(c, force=t * _normal_force(c), approach=None) for c in contacts]
     return [replace(c, ratio=t * float(c.ratio)) for c in contacts]
-
-
-def _scale_limit(test: Callable[[float], str], method: str, grid: np.ndarray,
-                 xtol: float) -> ScaleLimit:
-    """Grid scan + bisection; ``test(t)`` returns ``""`` on pass, else the failure reason."""
-    why = test(float(grid[0]))
-    if why:
-        return ScaleLimit(method, None, None, False, why)
-    good, bad = float(grid[0]), None
-    for t in grid[1:]:
-        if test(float(t)):
-            bad = float(t)
-            break
-        good = float(t)
-    if bad is None:
-        return ScaleLimit(method, good, None, True, "")
-    while bad - good > xtol * max(1.0, abs(good)):
-        mid = 0.5 * (good + bad)
-        if test(mid):
-            bad = mid
-        else:
-            good = mid
-    return ScaleLimit(method, good, (good, bad), False, test(bad))
 
 
 def max_preload(
@@ -441,8 +390,8 @@ def max_preload(
         return test
 
     grid = np.linspace(t0, hi, n_grid)
-    limits = {m: _scale_limit(certified(m), m, grid, xtol) for m in methods}
-    validity = _scale_limit(valid, "valid", grid, xtol)
+    limits = {m: scan_limit(certified(m), grid, xtol=xtol, method=m) for m in methods}
+    validity = scan_limit(valid, grid, xtol=xtol, method="valid")
     ex = exact_max_scale(system, lo, hi, start=t0, eps=eps, n_grid=n_grid, xtol=xtol)
     exact_failure = ""
     if ex.bracket is not None:
