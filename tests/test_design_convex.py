@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import json
 import math
-import sys
 import types
 
 import cvxpy as cp
@@ -299,9 +298,7 @@ def test_exact_counterpart_is_attached_when_available(monkeypatch):
         calls.update(objective=objective, start=start, eps=eps, cons=constraints)
         return ExactOptimum(np.array([2.0]), 2.0, "bracket + brent", "optimal", -eps, eps)
 
-    fake = types.ModuleType("asymdesign.design.exact")
-    fake.exact_optimum = exact_optimum
-    monkeypatch.setitem(sys.modules, "asymdesign.design.exact", fake)
+    monkeypatch.setattr(convex, "exact_optimum", exact_optimum)
     fam = isotropic_family(2, 1.0, 1.0)
     res = max_parameter(fam, [1.0], eps=1e-5)
     assert res.exact is not None and res.exact.objective == 2.0
@@ -313,19 +310,23 @@ def test_exact_counterpart_is_attached_when_available(monkeypatch):
 
 def test_exact_counterpart_integration_isotropic():
     """For isotropic systems the criterion is exact: t^2 < d^2 k is also the exact boundary."""
-    exact = pytest.importorskip("asymdesign.design.exact")
-    if not hasattr(exact, "exact_optimum"):
-        pytest.skip("asymdesign.design.exact.exact_optimum not available yet")
     res = max_parameter(isotropic_family(2, 0.7, 2.0), [1.0])
     assert res.exact is not None and res.exact.status == "optimal"
     assert abs(res.exact_ratio - 1.0) < 1e-6
 
 
-def test_exact_counterpart_missing_is_not_an_error(monkeypatch):
-    monkeypatch.setitem(sys.modules, "asymdesign.design.exact",
-                        types.ModuleType("asymdesign.design.exact"))
-    res = max_parameter(isotropic_family(2, 1.0, 1.0), [1.0])
-    assert res.ok and res.exact is None and "not available" in res.message
+def test_exact_counterpart_errors_are_not_swallowed(monkeypatch):
+    """The exact counterpart is a plain import: an error inside it propagates (an
+    AttributeError used to be taken for a missing module and the exact optimum was dropped)."""
+
+    def broken(*args, **kwargs):
+        raise AttributeError("a real bug inside the exact search")
+
+    monkeypatch.setattr(convex, "exact_optimum", broken)
+    with pytest.raises(AttributeError, match="a real bug"):
+        max_parameter(isotropic_family(2, 1.0, 1.0), [1.0])
+    res = max_parameter(isotropic_family(2, 1.0, 1.0), [1.0], exact=False)
+    assert res.ok and res.exact is None
 
 
 # ---------------------------------------------------------------------------------------------

@@ -4,7 +4,6 @@ the core certificate; every optimum re-certified; honest statuses."""
 from __future__ import annotations
 
 import functools
-import importlib
 import json
 import math
 
@@ -13,7 +12,7 @@ import pytest
 import sympy as sp
 
 import asymdesign as ad
-from asymdesign.design import AffineFamily, ExactOptimum, LinearConstraints
+from asymdesign.design import AffineFamily, ExactOptimum, LinearConstraints, convex
 from asymdesign.design.nonlinear import (
     Parametrization,
     design_nonlinear,
@@ -267,12 +266,6 @@ def test_affine_family_input_and_cvxpy_agreement():
     res = design_nonlinear(fam, [1.0], 0.0, 3.0, n_starts=3)
     assert_recertified(res, fam.at, "damping_weighted")
     assert res.names == ("s",)
-    try:
-        convex = importlib.import_module("asymdesign.design.convex")
-    except ImportError:
-        pytest.skip("asymdesign.design.convex not available")
-    if not hasattr(convex, "max_parameter"):
-        pytest.skip("asymdesign.design.convex.max_parameter not available")
     for method in METHODS:
         nl = design_nonlinear(fam, [1.0], 0.0, 3.0, method=method, n_starts=3)
         cv = convex.max_parameter(fam, [1.0], LinearConstraints.box([0.0], [3.0]),
@@ -284,15 +277,8 @@ def test_affine_family_input_and_cvxpy_agreement():
 def test_exact_counterpart_when_available():
     res = max_parameter_nonlinear(preload_system(), "s", (0.0, 2.0), n_starts=2, exact=True)
     assert res.ok
-    try:
-        fn = importlib.import_module("asymdesign.design.exact").exact_optimum_nonlinear
-    except (ImportError, AttributeError):
-        fn = None
-    if fn is None:
-        assert res.exact is None and "exact optimum not available" in res.message
-    else:
-        assert isinstance(res.exact, ExactOptimum)
-        assert res.exact.objective >= res.certified_objective - 1e-9
+    assert isinstance(res.exact, ExactOptimum)
+    assert res.exact.objective >= res.certified_objective - 1e-9
 
 
 # ------------------------------------------------------------------------- errors

@@ -29,7 +29,6 @@ solver's claim.
 
 from __future__ import annotations
 
-import importlib
 import math
 import time
 import warnings
@@ -41,13 +40,15 @@ import cvxpy as cp
 import numpy as np
 from scipy.optimize import minimize_scalar
 
-from ..criteria import METHODS, InputError, certify, invariants
+from ..criteria import InputError, certify, invariants
 from ..errors import ModelError
 from ..exact import spectral_abscissa
 from ..system import System, congruence_solve
+from .exact import exact_optimum, exact_optimum_nonlinear
 from .family import AffineFamily, LinearConstraints, formation_error
+from .finish import attach_exact, certified_toward, constrained
+from .forms import design_form, design_method
 from .result import DesignResult, ExactOptimum
-from .verify import back_off
 
 __all__ = [
     "EXACT_EPS",
@@ -137,7 +138,7 @@ class WhitenedFamily:
 
     def skew_terms(self, method: str) -> tuple[np.ndarray, ...]:
         """The normalized skew coefficients of ``method``'s left-hand side."""
-        return self.ka if method == "shapiro" else self.ka_d
+        return design_form(method).skew_terms(self)
 
 
 def whiten_family(family: AffineFamily, x_ref: np.ndarray | None = None) -> WhitenedFamily:
@@ -187,7 +188,7 @@ def criterion_constraints(family: AffineFamily | WhitenedFamily, x: cp.Expressio
     wf = family if isinstance(family, WhitenedFamily) else whiten_family(family)
     ks = affine_matrix(wf.ks, x)
     root = cp.sqrt(cp.lambda_min(0.5 * (ks + ks.T)))
-    lhs = cp.sigma_max(affine_matrix(wf.skew_terms(_design_method(method)), x))
+    lhs = cp.sigma_max(affine_matrix(wf.skew_terms(design_method(method)), x))
     return [lhs + margin <= root]
 
 
@@ -273,15 +274,6 @@ def _solve(problem: cp.Problem) -> _Solve:
     return _Solve(status, str(problem.status), elapsed, iters, msg)
 
 
-def _design_method(method: str) -> str:
-    """``"best"`` means ``"damping_weighted"``: its certified set contains Theorem 1's (2.2)."""
-    if method == "best":
-        return "damping_weighted"
-    if method not in METHODS:
-        raise ValueError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}, best")
-    return method
-
-
 def _vector(name: str, value: Any, dim: int) -> np.ndarray:
     arr = np.atleast_1d(np.asarray(value, dtype=np.float64))
     if arr.shape != (dim,) or not np.all(np.isfinite(arr)):
@@ -301,11 +293,10 @@ def _failed(problem: str, method: str, solve: _Solve, names: Sequence[str],
 def _strict_maker(make: Callable[[np.ndarray], System], constraints: LinearConstraints | None,
                   tol: float = 0.0) -> Callable[[np.ndarray], System]:
     """``make`` that refuses points violating the linear constraints (for :func:`back_off`)."""
-    def checked(z: np.ndarray) -> System:
-        if constraints is not None and not constraints.satisfied(z, tol=tol):
-            raise ModelError("point violates the linear constraints")
-        return make(z)
-    return checked
+    def feasible(z: np.ndarray) -> bool:
+        return constraints is None or constraints.satisfied(z, tol=tol)
+
+    return constrained(make, feasible, "the linear constraints")
 
 
 def _normalized(constraints: LinearConstraints | None, dim: int) -> LinearConstraints | None:
@@ -333,12 +324,15 @@ def _verified(make: Callable[[np.ndarray], System], constraints: LinearConstrain
     Returns ``(point, certificate, note)``; the second pass only matters for constraints
     without strict interior (equalities written as two inequalities).
     """
-    cx, cert = back_off(_strict_maker(make, constraints), x_opt, x_ref, method, input_error)
-    if cx is not None or constraints is None:
-        return cx, cert, ""
-    cx, cert = back_off(_strict_maker(make, constraints, 1e-9), x_opt, x_ref, method,
-                        input_error)
-    return cx, cert, "" if cx is None else "certified point satisfies A x <= b to 1e-9 only"
+    for tol, note in ((0.0, ""), (1e-9, "certified point satisfies A x <= b to 1e-9 only")):
+        found = certified_toward(_strict_maker(make, constraints, tol), x_opt, [x_ref], method,
+                                 input_error)
+        if found:
+            _, cx, cert = found[0]
+            return cx, cert, note
+        if constraints is None:
+            break
+    return None, None, ""
 
 
 # ---------------------------------------------------------------------------------------------
@@ -438,16 +432,6 @@ def _exact_start(family: AffineFamily, certified_x: np.ndarray | None, x_ref: np
     return x_ref
 
 
-def _exact_optimum(family: AffineFamily, c: np.ndarray, cons: LinearConstraints,
-                   start: np.ndarray, eps: float) -> tuple[ExactOptimum | None, str]:
-    """``asymdesign.design.exact.exact_optimum`` when that module provides it."""
-    try:
-        exact_optimum = importlib.import_module(".exact", __package__).exact_optimum
-    except (ImportError, AttributeError):
-        return None, "exact counterpart not available (asymdesign.design.exact.exact_optimum)"
-    return exact_optimum(family, c, cons, start=start, eps=eps), ""
-
-
 def max_parameter(family: AffineFamily, objective: Sequence[float],
                   constraints: LinearConstraints | None = None, *,
                   method: str = "damping_weighted", x_ref: Sequence[float] | None = None,
@@ -487,7 +471,7 @@ def max_parameter(family: AffineFamily, objective: Sequence[float],
         ``status`` ``"infeasible"`` when the strict criterion holds nowhere in the constraints,
         ``"unbounded"`` when ``c^T x`` is unbounded on the certified set.
     """
-    method = _design_method(method)
+    method = design_method(method)
     c = _vector("objective", objective, family.dim)
     constraints = _normalized(constraints, family.dim)
     if x_ref is None:
@@ -500,13 +484,15 @@ def max_parameter(family: AffineFamily, objective: Sequence[float],
         x_ref, extra = _check_reference(family, x_ref, constraints, method), {}
     extra["x_ref"] = x_ref.tolist()
     result = _maximize(family, c, constraints, method, x_ref, extra)
-    if exact and result.ok:
-        cons = constraints if constraints is not None else LinearConstraints()
+    if not exact:
+        return result
+    cons = constraints if constraints is not None else LinearConstraints()
+
+    def search() -> ExactOptimum:
         start = _exact_start(family, result.certified_x, x_ref, eps)
-        opt, note = _exact_optimum(family, c, cons, start, eps)
-        result = replace(result, exact=opt,
-                         message="; ".join(m for m in (result.message, note) if m))
-    return result
+        return exact_optimum(family, c, cons, start=start, eps=eps)
+
+    return attach_exact(result, search)
 
 
 def _maximize(family: AffineFamily, c: np.ndarray, constraints: LinearConstraints | None,
@@ -659,12 +645,6 @@ def _first_positive(values: Any) -> float:
     return next((float(v) for v in values if v > 0), 1.0)
 
 
-def _block(X: cp.Expression, S: cp.Expression) -> cp.Expression:
-    """``[[X, S], [S^T, X]]`` symmetrized for cvxpy (exactly symmetric data)."""
-    B = cp.bmat([[X, S], [S.T, X]])
-    return 0.5 * (B + B.T)
-
-
 def _level_problem(dp: _DampingProblem, margin: float):
     """The fixed-level SDP in ``(y, x)`` with the level ``a`` as a cvxpy Parameter.
 
@@ -691,11 +671,7 @@ def _level_problem(dp: _DampingProblem, margin: float):
         ka = affine_matrix(dp.ka, x)
     else:
         ka = cp.Constant(dp.ka[0])
-    if dp.method == "shapiro":
-        b = cp.Variable(nonneg=True)
-        cons += [kd - b * eye >> 0, cp.sigma_max(ka) <= s * b]
-    else:
-        cons.append(_block(s * kd, ka) >> 0)
+    cons += design_form(dp.method).level_constraints(kd, ka, s, eye)
     z = y if x is None else cp.hstack([y, x])
     cons += linear_constraints(dp.constraints, z)
     prob = cp.Problem(cp.Minimize(dp.cost @ y), cons)
@@ -845,7 +821,7 @@ def min_damping(M: Any, Kp: Any, Kd0: Any, D: Sequence[Any], cost: Sequence[floa
         the design at the same level with margin ``REF_MARGIN`` when needed (larger margins,
         :data:`REF_MARGINS`, when that rounding needs them).
     """
-    method = _design_method(method)
+    method = design_method(method)
     dp = _damping_problem(M, Kp, Kd0, D, cost, constraints, method, Kp_directions)
     default = (*(f"y{j}" for j in range(dp.m)), *(f"x{i}" for i in range(dp.k)))
     names = tuple(names) if names is not None else default
@@ -867,19 +843,17 @@ def min_damping(M: Any, Kp: Any, Kd0: Any, D: Sequence[Any], cost: Sequence[floa
     cz, cert = _certify_damping(dp, z, level)
     msg = "; ".join(m for m in (note, "" if cz is not None else
                                 "no certified point found near the optimum") if m)
-    exact_res = _exact_damping(dp, cz, eps) if exact and cz is not None else None
-    return DesignResult("min_damping", method, "optimal", z, value, cz, cert,
-                        math.nan if cz is None else float(dp.cost @ cz[: dp.m]), _SOLVER,
-                        res.solver_status, res.time, res.iterations, exact=exact_res,
-                        message=msg, names=names, extra=extra)
+    result = DesignResult("min_damping", method, "optimal", z, value, cz, cert,
+                          math.nan if cz is None else float(dp.cost @ cz[: dp.m]), _SOLVER,
+                          res.solver_status, res.time, res.iterations, message=msg,
+                          names=names, extra=extra)
+    if not exact or cz is None:
+        return result
+    return attach_exact(result, lambda: _exact_damping(dp, cz, eps))
 
 
-def _exact_damping(dp: _DampingProblem, start: np.ndarray, eps: float) -> ExactOptimum | None:
+def _exact_damping(dp: _DampingProblem, start: np.ndarray, eps: float) -> ExactOptimum:
     """The cheapest exactly stable damping, searched from the certified design ``start``."""
-    try:
-        from .exact import exact_optimum_nonlinear
-    except ImportError:  # pragma: no cover - the module ships with the package
-        return None
     dim = start.shape[0]
     cons = dp.constraints
     lb = np.full(dim, -np.inf) if cons is None or cons.lower is None else cons.lower

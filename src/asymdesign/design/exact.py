@@ -38,6 +38,7 @@ from ..exact import spectral_abscissa
 from ..scan import Limit, brent_refine, scan_limit
 from ..system import System
 from .family import AffineFamily, LinearConstraints
+from .ipopt_options import IPOPT_SUCCESS, ipopt_options
 from .result import ExactOptimum
 
 __all__ = [
@@ -65,15 +66,8 @@ RADIUS_FACTOR = 1e6
 LC_MARGIN = 1e-10
 #: Steps ``delta`` tried from a candidate back toward ``start``: ``theta = 1 - delta``.
 _PULL_BACK_STEPS = (1e-12, 1e-10, 1e-8, 1e-6, 1e-4, 1e-3, 1e-2, 0.1, 0.5, 1.0)
-_IPOPT_OPTIONS = {
-    "ipopt.print_level": 0,
-    "ipopt.sb": "yes",
-    "print_time": 0,
-    "ipopt.max_iter": 500,
-    "ipopt.tol": 1e-10,
-    "ipopt.acceptable_tol": 1e-7,
-}
-_IPOPT_OK = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+#: IPOPT options of the Liénard–Chipart search beyond the shared ones.
+_LC_IPOPT = {"ipopt.acceptable_tol": 1e-7}
 
 
 # ---------------------------------------------------------------------------------------------
@@ -551,7 +545,7 @@ def _lc_search(prob: _Problem, family: AffineFamily, starts: list[np.ndarray]
         ubg += list((prob.b - prob.A @ prob.start) / nrm)
         lbg += [-math.inf] * prob.A.shape[0]
     g = ca.vertcat(*g_parts) if g_parts else ca.SX(0, 1)
-    solver = ca.nlpsol("exact_lc", "ipopt", {"x": z, "f": f, "g": g}, dict(_IPOPT_OPTIONS))
+    solver = ca.nlpsol("exact_lc", "ipopt", {"x": z, "f": f, "g": g}, ipopt_options(_LC_IPOPT))
     lbz = (prob.art_lower - prob.start) / s
     ubz = (prob.art_upper - prob.start) / s
     cands, converged, notes = [], False, []
@@ -565,7 +559,7 @@ def _lc_search(prob: _Problem, family: AffineFamily, starts: list[np.ndarray]
             continue
         status = solver.stats().get("return_status", "?")
         statuses.append(status)
-        converged |= status in _IPOPT_OK
+        converged |= status in IPOPT_SUCCESS
         x_c = prob.start + s * np.array(sol["x"]).ravel()
         x_v = x_c if prob.verified(x_c) else prob.pull_back(x_c)
         if x_v is not None:

@@ -33,8 +33,6 @@ the only claim a result makes; IPOPT's word is recorded, never trusted.
 
 from __future__ import annotations
 
-import dataclasses
-import importlib
 import math
 import time
 from collections.abc import Callable, Mapping, Sequence
@@ -44,13 +42,16 @@ from typing import Any
 import numpy as np
 import sympy as sp
 
-from ..criteria import METHODS, Certificate, InputError, invariants
+from ..criteria import Certificate, InputError, invariants
 from ..errors import ModelError
 from ..symbolic.parametric import ParametricSystem, to_casadi_matrix
 from ..system import System
+from .exact import exact_optimum_nonlinear
 from .family import AffineFamily, LinearConstraints
-from .result import DesignResult
-from .verify import back_off
+from .finish import attach_exact, certified_toward, constrained
+from .forms import design_form, design_method
+from .ipopt_options import IPOPT_SUCCESS, ipopt_options
+from .result import DesignResult, ExactOptimum
 
 __all__ = [
     "DEFAULT_DELTA",
@@ -70,15 +71,9 @@ DEFAULT_DELTA = 3e-5
 #: A start counts as re-verified when a certified point lies within this relative step of its
 #: optimum on a back-off segment (:data:`asymdesign.design.verify.BACKOFF_STEPS`).
 VERIFY_STEP = 1e-2
-#: IPOPT return statuses that claim a (local) optimum.
-_SUCCESS = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
-_IPOPT_DEFAULTS: dict[str, Any] = {
-    "ipopt.print_level": 0,
-    "ipopt.sb": "yes",
-    "print_time": 0,
-    "ipopt.tol": 1e-10,
+#: IPOPT options of the criterion NLPs beyond the shared ones.
+_NLP_IPOPT: dict[str, Any] = {
     "ipopt.constr_viol_tol": 1e-10,
-    "ipopt.max_iter": 500,
     # keep iterates near the feasible set: the factor equations are only linearized per step
     "ipopt.mu_strategy": "adaptive",
     "ipopt.theta_max_fact": 0.1,
@@ -287,37 +282,19 @@ def _box(par: Parametrization, lb: Any, ub: Any, constraints: Any) -> tuple[np.n
 # criterion blocks
 # ---------------------------------------------------------------------------------------------
 def _levels(method: str) -> tuple[str, ...]:
-    return ("a",) if method == "damping_weighted" else ("a", "b")
+    return design_form(method).nlp_levels
 
 
 def _blocks(method: str, M: Any, Kd: Any, Kp: Any, lv: Any, p: Any) -> list[Any]:
     """The matrices that must be positive definite (DESIGN.md 5, module docstring)."""
-    ca = _casadi()
-    Ks, Ka = 0.5 * (Kp + Kp.T), 0.5 * (Kp - Kp.T)
-    a = lv[0]
-    if method == "damping_weighted":
-        out = [Ks - a * M, ca.vertcat(ca.horzcat(Kd, Ka), ca.horzcat(Ka.T, a * Kd))]
-        if ca.depends_on(M, p):
-            out.append(M)
-        return out
-    b = lv[1]
-    return [Ks - a * M, Kd - b * M,
-            ca.vertcat(ca.horzcat(M, Ka), ca.horzcat(Ka.T, b * b * a * M))]
+    return design_form(method).nlp_blocks(M, Kd, Kp, lv, p)
 
 
 def _initial_levels(method: str, system: System | None) -> np.ndarray:
     """Levels between the bounds they certify when the start is certified, else inside them."""
     if system is None:
         return np.ones(len(_levels(method)))
-    inv = invariants(system)
-    alpha, beta = inv.alpha, inv.beta
-    if method == "damping_weighted":
-        g2 = inv.gamma_d ** 2
-        a = 0.5 * (g2 + alpha) if alpha > g2 else max(0.5 * (max(alpha, 0.0) + g2), 1e-6)
-        return np.array([a])
-    ratio = inv.gamma / (beta * math.sqrt(alpha)) if alpha > 0 else math.inf
-    t = 0.5 * (1.0 + ratio ** (2.0 / 3.0)) if ratio < 1 else 0.9
-    return np.array([max(t * alpha, 1e-6), max(t * beta, 1e-6)])
+    return design_form(method).initial_levels(invariants(system))
 
 
 def _tril(X: Any) -> Any:
@@ -536,10 +513,8 @@ def _closed_form_available(par: Parametrization, method: str) -> tuple[bool, str
         return False, "the closed form needs a ParametricSystem"
     if par.n > 3:
         return False, f"no closed form for n = {par.n} > 3"
-    if method == "shapiro" and par.n == 3 and not par.psys.constant_M_Kd:
-        return False, ("Theorem 1 with n = 3 and parametric M or Kd has no closed-form beta; "
-                       "use the Cholesky formulation or method='damping_weighted'")
-    return True, ""
+    why = design_form(method).closed_form_obstacle(par.n, par.psys)
+    return not why, why
 
 
 def _choose_formulation(par: Parametrization, method: str, formulation: str) -> str:
@@ -648,12 +623,10 @@ def _feasible(st: _Setup, x: np.ndarray) -> bool:
 def _checked_system(st: _Setup) -> Callable[[np.ndarray], System]:
     """``make_system`` for back_off: points violating the constraints are rejected."""
 
-    def make(x: np.ndarray) -> System:
-        if not _feasible(st, np.asarray(x, dtype=np.float64)):
-            raise ModelError("point violates the design constraints")
-        return st.par.system(x)
+    def feasible(x: np.ndarray) -> bool:
+        return _feasible(st, np.asarray(x, dtype=np.float64))
 
-    return make
+    return constrained(st.par.system, feasible, "the design constraints")
 
 
 def _certified(st: _Setup, x: np.ndarray) -> Certificate | None:
@@ -676,10 +649,7 @@ def _verify(st: _Setup, run: _Run, refs: list[np.ndarray]) -> None:
         return
     make = _checked_system(st)
     best: tuple[float, float, np.ndarray, Certificate] | None = None
-    for ref in refs:
-        cx, cert = back_off(make, run.x, ref, st.method, st.par.input_error)
-        if cx is None or cert is None:
-            continue
+    for ref, cx, cert in certified_toward(make, run.x, refs, st.method, st.par.input_error):
         length = float(np.linalg.norm(ref - run.x))
         step = float(np.linalg.norm(cx - run.x)) / length if length > 0 else 0.0
         key = (step <= VERIFY_STEP, _objective_value(st, cx))
@@ -693,7 +663,7 @@ def _run(st: _Setup, nlp: _NLP, p0: np.ndarray, origin: str = "start") -> _Run:
     run = _Run(start=p0, origin=origin)
     z, stats, run.time = _solve(nlp, p0)
     run.status = str(stats.get("return_status", "unknown"))
-    run.success = bool(stats.get("success", False)) and run.status in _SUCCESS
+    run.success = bool(stats.get("success", False)) and run.status in IPOPT_SUCCESS
     run.iterations = int(stats.get("iter_count", 0))
     x = z[:nlp.dim]
     if np.all(np.isfinite(x)):
@@ -764,8 +734,7 @@ def design_nonlinear(param: Any, objective: Any, lb: Any = None, ub: Any = None,
         ``status="optimal"`` with the best objective among starts whose optimum was re-verified
         by the core; ``extra["starts"]`` lists every start's IPOPT status and objective.
     """
-    if method not in METHODS:
-        raise ValueError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}")
+    design_method(method, best=False)
     if n_starts < 1:
         raise ValueError(f"n_starts must be at least 1 (got {n_starts})")
     if not delta > 0:
@@ -813,7 +782,7 @@ def _setup(param, objective, lb, ub, method, formulation, constraints, start, n_
     if obj.numel() != 1:
         raise ModelError(f"the objective must be scalar (got {obj.numel()} entries)")
     user = _user_constraints(constraints, p, par, symbol)
-    options = {**_IPOPT_DEFAULTS, **dict(solver_options or {})}
+    options = ipopt_options(_NLP_IPOPT, dict(solver_options or {}))
     st = _Setup(par, method, form, p, tuple(mats), obj, user, lo, hi, delta, options)
     st.objective_fn = ca.Function("objective", [p], [obj])
     st.user_fn = None if user is None else ca.Function("g", [p], [user])
@@ -872,17 +841,9 @@ def _failure(runs: list[_Run], center_runs: list[_Run],
 
 
 def _attach_exact(result: DesignResult, st: _Setup) -> DesignResult:
-    """``asymdesign.design.exact.exact_optimum_nonlinear`` when that module provides it.
-
-    Contract: ``exact_optimum_nonlinear(make_system, objective, lb, ub, *, start, constraints)``
-    with ``make_system(x) -> System``, ``objective(x) -> float`` (maximized),
-    ``constraints(x) -> ndarray`` (feasible where ``<= 0``) or None, returning an ExactOptimum.
+    """The exact optimum (:func:`asymdesign.design.exact.exact_optimum_nonlinear`) from the
+    certified point, attached by the finish step (:func:`asymdesign.design.finish.attach_exact`).
     """
-    try:
-        fn = importlib.import_module(".exact", __package__).exact_optimum_nonlinear
-    except (ImportError, AttributeError):
-        msg = result.message + "; exact optimum not available (asymdesign.design.exact)"
-        return dataclasses.replace(result, message=msg)
 
     def objective(x: np.ndarray) -> float:
         return _objective_value(st, np.asarray(x, dtype=np.float64))
@@ -890,9 +851,12 @@ def _attach_exact(result: DesignResult, st: _Setup) -> DesignResult:
     def constraints(x: np.ndarray) -> np.ndarray:
         return np.ravel(st.user_fn(np.asarray(x, dtype=np.float64)).full())
 
-    opt = fn(st.par.system, objective, st.lb.copy(), st.ub.copy(), start=result.certified_x,
-             constraints=None if st.user_fn is None else constraints)
-    return dataclasses.replace(result, exact=opt)
+    def search() -> ExactOptimum:
+        return exact_optimum_nonlinear(
+            st.par.system, objective, st.lb.copy(), st.ub.copy(), start=result.certified_x,
+            constraints=None if st.user_fn is None else constraints)
+
+    return attach_exact(result, search)
 
 
 def max_parameter_nonlinear(psys: ParametricSystem, parameter: Any, bounds: Any, *,

@@ -25,6 +25,7 @@ from ..criteria import Certificate, certify
 from ..errors import ModelError
 from ..symbolic.parametric import ParametricSystem
 from .family import AffineFamily
+from .forms import BEST
 
 __all__ = ["RobustCertificate", "certify_polytope"]
 
@@ -135,7 +136,7 @@ def certify_polytope(family: AffineFamily | ParametricSystem, vertices: Sequence
     """
     fam = _as_family(family)
     V = _vertices(vertices, fam.dim)
-    used = "damping_weighted" if method == "best" else method
+    used = BEST if method == "best" else method
     certs = tuple(certify(fam.at(v), used, input_error=fam.input_error(v)) for v in V)
     ratios = np.array([c.ratio for c in certs])
     failed = [i for i, c in enumerate(certs) if not c.certified]
