@@ -15,7 +15,14 @@ from scipy.optimize import minimize_scalar
 
 import asymdesign as ad
 from _systems import random_skew, random_spd, random_system
-from asymdesign.design import AffineFamily, DesignResult, ExactOptimum, LinearConstraints, convex
+from asymdesign.design import (
+    AffineFamily,
+    DesignResult,
+    ExactOptimum,
+    LinearConstraints,
+    conic,
+    convex,
+)
 from asymdesign.design.convex import max_asymmetry, max_parameter, min_damping
 from asymdesign.design.robust import RobustCertificate, certify_polytope
 from asymdesign.symbolic.parametric import ParametricSystem
@@ -260,7 +267,7 @@ class _FakeProblem:
     (cp.UNBOUNDED, "unbounded"), (cp.INFEASIBLE_INACCURATE, "failed"),
     (cp.UNBOUNDED_INACCURATE, "failed"), (cp.USER_LIMIT, "failed")])
 def test_status_mapping(status, mapped):
-    solve = convex._solve(_FakeProblem(status))
+    solve = conic.solve_conic(_FakeProblem(status))
     assert solve.status == mapped and solve.solver_status == status and solve.iterations == 7
     assert (solve.message != "") == (mapped == "failed")
 

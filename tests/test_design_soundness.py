@@ -18,7 +18,15 @@ import pytest
 
 import asymdesign as ad
 from asymdesign.criteria import InputError
-from asymdesign.design import AffineFamily, LinearConstraints, back_off, convex, verify
+from asymdesign.design import (
+    AffineFamily,
+    LinearConstraints,
+    back_off,
+    conic,
+    convex,
+    damping,
+    verify,
+)
 from asymdesign.design.convex import max_asymmetry, max_parameter, min_damping
 from asymdesign.design.family import formation_error
 from asymdesign.symbolic.exact_arith import ExactSystem, hurwitz_exact
@@ -148,13 +156,13 @@ def test_damping_problem_input_error_bounds_both_formations():
     rng = np.random.default_rng(3)
     Kd0, D = KD0 * I2, [DIR * I2, 0.25 * I2]
     Kp0, K = I2 + 1e9 * J, [DIR * J, rng.standard_normal((2, 2))]
-    dp = convex._damping_problem(I2, Kp0, Kd0, D, [1.0, 1.0], None, "damping_weighted", K)
+    dp = damping.damping_problem(I2, Kp0, Kd0, D, [1.0, 1.0], None, "damping_weighted", K)
     z = np.array([1.5479528883905e13, 3.3e5, 1.869508e9, -7.25])
     err, system = dp.input_error(z), dp.system(z)
     assert err.Kd >= exact_formation_error_norm(Kd0, D, list(z[:2]), np.asarray(system.Kd))
     assert err.Ks >= exact_formation_error_norm(Kp0, K, list(z[2:]), np.asarray(system.Kp))
     assert err.Ka == err.Ks
-    fixed = convex._damping_problem(I2, Kp0, Kd0, D, [1.0, 1.0], None, "damping_weighted", None)
+    fixed = damping.damping_problem(I2, Kp0, Kd0, D, [1.0, 1.0], None, "damping_weighted", None)
     assert fixed.input_error(z[:2]).Ks == 0.0  # Kp is the given matrix: nothing is formed
 
 
@@ -286,7 +294,7 @@ def test_a_subclass_of_the_pyo3_panic_is_a_panic():
     class Derived(PanicException):
         pass
 
-    assert convex._is_solver_panic(Derived("x"))
-    assert convex._is_solver_panic(PanicException("x"))
-    assert not convex._is_solver_panic(KeyboardInterrupt())
-    assert not convex._is_solver_panic(ValueError("x"))
+    assert conic.is_solver_panic(Derived("x"))
+    assert conic.is_solver_panic(PanicException("x"))
+    assert not conic.is_solver_panic(KeyboardInterrupt())
+    assert not conic.is_solver_panic(ValueError("x"))
