@@ -2,7 +2,8 @@
 
 Three problems on a grasp given as an object and its finger contacts (or as a built
 :class:`~asymdesign.grasp.planar.PlanarGrasp`, whose description is turned back into them by
-:func:`grasp_setup`):
+:func:`grasp_setup`; both in :mod:`asymdesign.grasp.source`). :func:`max_preload` lives in
+:mod:`asymdesign.grasp.preload` and is re-exported here with its names:
 
 * :func:`max_preload` — the largest scale of the preload that stays certified, per criterion, and
   the largest scale that stays exactly stable. ``kind="force"`` scales every normal preload
@@ -73,23 +74,16 @@ from typing import Any
 import numpy as np
 from scipy.optimize import minimize
 
-from ..criteria import METHODS, Certificate, certify
-from ..design.exact import exact_max_scale, exact_optimum_nonlinear
+from ..criteria import Certificate, certify
+from ..design.exact import exact_optimum_nonlinear
 from ..design.result import ExactOptimum
 from ..errors import ModelError
 from ..exact import spectral_abscissa
-from ..scan import ScaleLimit, scan_limit
+from ..scan import ScaleLimit
 from ..system import System
-from .contact import HertzLinearContact, HertzWaltonContact, LinearContact
-from .planar import (
-    Arc,
-    FingerContact,
-    GraspObject,
-    PlanarGrasp,
-    Segment,
-    build_grasp,
-    preload_wrench_function,
-)
+from .planar import FingerContact, GraspObject, PlanarGrasp, build_grasp, preload_wrench_function
+from .preload import KINDS, PreloadResult, max_preload, scale_preload
+from .source import GraspBuilder, GraspSource, check_method, grasp_setup, grasp_source, normal_force
 
 __all__ = [
     "KINDS",
@@ -105,8 +99,6 @@ __all__ = [
     "scale_preload",
 ]
 
-#: Preload scalings of :func:`max_preload`.
-KINDS = ("force", "tangential")
 #: Objectives of the profile/location searches: minimize the certificate ratio, or maximize the
 #: certificate margin (``sqrt(alpha) - gamma_d`` or ``beta sqrt(alpha) - gamma``).
 OBJECTIVES = ("ratio", "margin")
@@ -126,285 +118,6 @@ IPOPT_DELTA = 1e-3
 T_BOUNDS = (1e-2, 1e2)
 #: Box of the equilibrium configuration in the IPOPT route: ``|x|/L, |y|/L, |theta| <= Q_BOX``.
 Q_BOX = 0.2
-
-_LAWS = {cls.kind: cls for cls in (LinearContact, HertzLinearContact, HertzWaltonContact)}
-
-GraspSource = Any  # (GraspObject, contacts) | PlanarGrasp | Callable[[float], PlanarGrasp]
-
-
-# ---------------------------------------------------------------------------------------------
-# set-up
-# ---------------------------------------------------------------------------------------------
-def _law_from_dict(d: Any) -> Any:
-    if not isinstance(d, dict) or d.get("law") not in _LAWS:
-        raise ModelError(f"cannot rebuild the contact law from {d!r}; pass (object, contacts)")
-    return _LAWS[d["law"]](**{k: v for k, v in d.items() if k != "law"})
-
-
-def _face_from_dict(d: dict[str, Any]) -> Segment | Arc:
-    if d["kind"] == "segment":
-        return Segment(tuple(d["start"]), tuple(d["end"]), d.get("name", ""))
-    return Arc(tuple(d["center"]), d["radius"], d["start_angle"], d["end_angle"],
-               d.get("name", ""))
-
-
-def grasp_setup(grasp: PlanarGrasp) -> tuple[GraspObject, tuple[FingerContact, ...], dict]:
-    """``(object, contacts, build options)`` that rebuild a :class:`PlanarGrasp`.
-
-    Read from ``grasp.description`` (written by ``build_grasp``); the build options hold the
-    external ``load``. Contact laws are rebuilt from their ``to_dict`` (the laws of
-    :mod:`asymdesign.grasp.contact`); other laws raise ``ModelError``.
-    """
-    desc = grasp.description
-    if "object" not in desc or "contacts" not in desc:
-        raise ModelError("grasp has no description to rebuild it from; pass (object, contacts)")
-    o = desc["object"]
-    obj = GraspObject(o["mass"], o["inertia"], tuple(_face_from_dict(f) for f in o["faces"]),
-                      name=o.get("name", ""))
-    contacts = tuple(
-        FingerContact(c["face"], c["s"], c["tip_radius"], _law_from_dict(c["law"]),
-                      approach=c["approach"], force=c["force"], ratio=c["ratio"], cn=c["cn"],
-                      ct=c["ct"], name=c["name"])
-        for c in desc["contacts"])
-    return obj, contacts, {"load": tuple(desc.get("load", (0.0, 0.0, 0.0)))}
-
-
-def _setup(source: GraspSource) -> tuple[GraspObject, tuple[FingerContact, ...], dict]:
-    if isinstance(source, PlanarGrasp):
-        return grasp_setup(source)
-    if isinstance(source, tuple | list) and len(source) == 2:
-        obj, contacts = source
-        if not isinstance(obj, GraspObject):
-            raise ModelError(f"object must be a GraspObject (got {type(obj).__name__})")
-        contacts = tuple(contacts)
-        if not contacts or not all(isinstance(c, FingerContact) for c in contacts):
-            raise ModelError("contacts must be a non-empty sequence of FingerContact")
-        return obj, contacts, {}
-    raise ModelError("grasp source must be (GraspObject, contacts), a PlanarGrasp or, for "
-                     f"max_preload, a callable t -> PlanarGrasp (got {type(source).__name__})")
-
-
-def _normal_force(c: FingerContact) -> float:
-    if c.force is not None:
-        return float(c.force)
-    return float(c.law.normal_force(float(c.approach)))
-
-
-def _check_method(method: str) -> None:
-    if method not in METHODS:
-        raise ValueError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}")
-
-
-class _Builder:
-    """Memoized ``key -> PlanarGrasp | error message`` (build failures are remembered)."""
-
-    def __init__(self, make: Callable[[Any], PlanarGrasp]) -> None:
-        self.make = make
-        self.cache: dict[Any, PlanarGrasp | str] = {}
-
-    def __call__(self, key: Any) -> PlanarGrasp | str:
-        if key not in self.cache:
-            try:
-                g = self.make(key)
-                _ = g.system  # Kd must be SPD
-                self.cache[key] = g
-            except (ModelError, np.linalg.LinAlgError, ValueError, RuntimeError) as exc:
-                self.cache[key] = f"{type(exc).__name__}: {exc}"
-        return self.cache[key]
-
-    @property
-    def evaluations(self) -> int:
-        return len(self.cache)
-
-
-# ---------------------------------------------------------------------------------------------
-# max_preload
-# ---------------------------------------------------------------------------------------------
-@dataclass(frozen=True)
-class PreloadResult:
-    """Outcome of :func:`max_preload`.
-
-    Attributes
-    ----------
-    kind : str
-        ``"force"``, ``"tangential"`` or ``"custom"``.
-    lo, hi, start : float
-        Scale range and the scan's start.
-    criteria : dict of str to ScaleLimit
-        Largest certified scale per criterion.
-    validity : ScaleLimit
-        Largest scale for which the grasp builds (equilibrium, sticking, contact, closure).
-    exact : ExactOptimum
-        :func:`~asymdesign.design.exact.exact_max_scale` (invalid grasps count as unstable).
-    exact_limit : float or None
-        ``exact.objective`` when ``exact`` is optimal.
-    exact_failure : str
-        Why the exact bracket's upper end fails (``"unstable ..."`` or ``"invalid grasp: ..."``).
-    friction_limit : float or None
-        Nominal friction-cone limit of the description preload: ``min_i mu_i / |ratio_i|`` for
-        ``kind="tangential"`` (``inf`` without tangential preload); ``None`` otherwise (the
-        ratios are not scaled).
-    evaluations : int
-        Grasps built.
-    """
-
-    kind: str
-    lo: float
-    hi: float
-    start: float
-    criteria: dict[str, ScaleLimit]
-    validity: ScaleLimit
-    exact: ExactOptimum
-    exact_limit: float | None
-    exact_failure: str
-    friction_limit: float | None
-    evaluations: int
-
-    def limit(self, method: str) -> float | None:
-        """The criterion limit ``t`` of ``method`` (or ``"exact"``, ``"valid"``)."""
-        if method == "exact":
-            return self.exact_limit
-        if method == "valid":
-            return self.validity.t
-        return self.criteria[method].t
-
-    def to_dict(self) -> dict[str, Any]:
-        return {
-            "kind": self.kind, "lo": self.lo, "hi": self.hi, "start": self.start,
-            "criteria": {m: c.to_dict() for m, c in self.criteria.items()},
-            "validity": self.validity.to_dict(),
-            "exact": self.exact.to_dict(),
-            "exact_limit": self.exact_limit,
-            "exact_failure": self.exact_failure,
-            "friction_limit": self.friction_limit,
-            "evaluations": self.evaluations,
-        }
-
-
-def scale_preload(contacts: Sequence[FingerContact], kind: str, t: float
-                  ) -> list[FingerContact]:
-    """The contacts with the preload scaled by ``t`` (see :func:`max_preload` for ``kind``)."""
-    if kind not in KINDS:
-        raise ValueError(f"unknown kind {kind!r}; choose one of {', '.join(KINDS)}")
-    if kind == "force":
-        return [replace(c, force=t * _normal_force(c), approach=None) for c in contacts]
-    return [replace(c, ratio=t * float(c.ratio)) for c in contacts]
-
-
-def max_preload(
-    source: GraspSource,
-    *,
-    kind: str = "force",
-    scale: tuple[float, float] | None = None,
-    start: float | None = None,
-    methods: Sequence[str] = METHODS,
-    n_grid: int = 41,
-    xtol: float = 1e-8,
-    eps: float = 1e-9,
-    build_options: dict[str, Any] | None = None,
-) -> PreloadResult:
-    """Largest preload scale certified by each criterion, exactly stable, and valid.
-
-    Parameters
-    ----------
-    source : (GraspObject, contacts), PlanarGrasp, or callable
-        The grasp; a callable ``t -> PlanarGrasp`` is itself the family (``kind`` ignored,
-        reported as ``"custom"``; ``scale`` is then required).
-    kind : {"force", "tangential"}
-        ``"force"``: ``fn0_i -> t fn0_i`` at every contact (approach-given contacts are converted
-        to their force), ratios kept. ``"tangential"``: ``ratio_i -> t ratio_i``, forces kept.
-    scale : (lo, hi), optional
-        Range of ``t``. Default ``(0.1, 10)`` for ``"force"`` and ``(0, t_friction)`` for
-        ``"tangential"`` (``t_friction = min_i mu_i/|ratio_i|``, the cone edge in the description).
-        ``t = 1`` is the given preload.
-    start : float, optional
-        Where the scans begin (default ``lo``).
-    methods : sequence of str
-        Criteria reported.
-    n_grid, xtol :
-        Grid points from ``start`` to ``hi`` and the bisection/Brent tolerance on ``t``
-        (relative to ``max(1, |t|)`` for the bisection).
-    eps : float
-        Exact stability margin: ``spectral_abscissa <= -eps``.
-    build_options : dict, optional
-        Passed to :func:`build_grasp` (e.g. ``load``); ``check_jacobian`` defaults to False.
-
-    Returns
-    -------
-    PreloadResult
-    """
-    for m in methods:
-        _check_method(m)
-    opts = {"check_jacobian": False}
-    friction_limit: float | None = None
-    if callable(source) and not isinstance(source, PlanarGrasp):
-        if scale is None:
-            raise ValueError("scale=(lo, hi) is required for a callable grasp family")
-        kind = "custom"
-        make = source
-    else:
-        if kind not in KINDS:
-            raise ValueError(f"unknown kind {kind!r}; choose one of {', '.join(KINDS)}")
-        obj, contacts, base = _setup(source)
-        opts.update(base)
-        opts.update(build_options or {})
-        if kind == "tangential":
-            lims = [float(c.law.mu) / abs(float(c.ratio)) for c in contacts if c.ratio != 0]
-            if not lims:
-                raise ModelError("kind='tangential': no contact has a tangential preload "
-                                 "(every ratio is 0), there is nothing to scale")
-            friction_limit = min(lims)
-        if scale is None:
-            scale = (0.1, 10.0) if kind == "force" else (0.0, friction_limit)
-
-        def make(t: float) -> PlanarGrasp:
-            return build_grasp(obj, scale_preload(contacts, kind, t), **opts)
-
-    lo, hi = (float(v) for v in scale)
-    if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
-        raise ValueError(f"need a finite scale range lo < hi (got {scale})")
-    if n_grid < 2:
-        raise ValueError(f"n_grid must be at least 2 (got {n_grid})")
-    t0 = lo if start is None else float(start)
-    if not lo <= t0 <= hi:
-        raise ValueError(f"start = {t0} is outside [{lo}, {hi}]")
-    build = _Builder(lambda t: make(float(t)))
-
-    def system(t: float) -> System:
-        g = build(float(t))
-        if isinstance(g, str):
-            raise ModelError(g)
-        return g.system
-
-    def valid(t: float) -> str:
-        g = build(float(t))
-        return f"invalid grasp: {g}" if isinstance(g, str) else ""
-
-    def certified(method: str) -> Callable[[float], str]:
-        def test(t: float) -> str:
-            g = build(float(t))
-            if isinstance(g, str):
-                return f"invalid grasp: {g}"
-            c = certify(g.system, method)
-            return "" if c.certified else f"{c.verdict} ({c.reason})"
-        return test
-
-    grid = np.linspace(t0, hi, n_grid)
-    limits = {m: scan_limit(certified(m), grid, xtol=xtol, method=m) for m in methods}
-    validity = scan_limit(valid, grid, xtol=xtol, method="valid")
-    ex = exact_max_scale(system, lo, hi, start=t0, eps=eps, n_grid=n_grid, xtol=xtol)
-    exact_failure = ""
-    if ex.bracket is not None:
-        g = build(float(ex.bracket[1]))
-        exact_failure = (f"invalid grasp: {g}" if isinstance(g, str) else
-                         f"unstable (spectral abscissa {spectral_abscissa(g.system):.6g})")
-    elif ex.status != "optimal":
-        exact_failure = ex.message
-    return PreloadResult(
-        kind=kind, lo=lo, hi=hi, start=t0, criteria=limits, validity=validity, exact=ex,
-        exact_limit=float(ex.objective) if ex.status == "optimal" else None,
-        exact_failure=exact_failure, friction_limit=friction_limit,
-        evaluations=build.evaluations)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -513,6 +226,30 @@ class SynthesisResult:
         }
 
 
+def _no_profile(g_start: PlanarGrasp | str, evaluations: int,
+                fields: dict[str, Any]) -> SynthesisResult:
+    """The failed result of a search that found no valid profile."""
+    why = (f"the start does not build: {g_start}" if isinstance(g_start, str)
+           else "no profile where the criterion applies")
+    return SynthesisResult(status="failed", x=None, objective_value=math.nan,
+                           certificate=None, spectral_abscissa=math.nan, contacts=(),
+                           grasp=None, within_friction=False, evaluations=evaluations,
+                           message=f"no valid profile found ({why})", **fields)
+
+
+def _recertified(obj: GraspObject, contacts: tuple[FingerContact, ...], opts: dict[str, Any],
+                 method: str, in_cones: Callable[[Sequence[FingerContact]], bool]
+                 ) -> tuple[PlanarGrasp, Certificate, float, bool]:
+    """The optimum rebuilt with the Jacobian check and re-certified by the core:
+    ``(grasp, certificate, spectral abscissa, within the friction cones)``."""
+    grasp = build_grasp(obj, contacts, **{**opts, "check_jacobian": True})
+    cert = certify(grasp.system, method)
+    sa = spectral_abscissa(grasp.system)
+    within = bool(in_cones(contacts) and all(c.utilization <= 1.0 + 1e-9
+                                             for c in grasp.contacts))
+    return grasp, cert, sa, within
+
+
 def _objective_of(cert: Certificate, objective: str) -> float:
     """Value to minimize: the ratio, or minus the margin (``PENALTY`` when not applicable)."""
     if not cert.applicable:
@@ -526,7 +263,7 @@ def _optimize(problem: str, obj: GraspObject, contacts_of: Callable[[np.ndarray]
               in_cones: Callable[[Sequence[FingerContact]], bool], opts: dict[str, Any],
               method: str, objective: str, n_starts: int, seed: int | None,
               maxfev: int) -> SynthesisResult:
-    _check_method(method)
+    check_method(method)
     if objective not in OBJECTIVES:
         raise ValueError(f"unknown objective {objective!r}; choose one of {', '.join(OBJECTIVES)}")
     if n_starts < 1:
@@ -539,7 +276,7 @@ def _optimize(problem: str, obj: GraspObject, contacts_of: Callable[[np.ndarray]
         return np.where(free, x, lower)
 
     build_opts = {**opts, "check_jacobian": False}
-    build = _Builder(lambda key: build_grasp(obj, contacts_of(np.array(key)), **build_opts))
+    build = GraspBuilder(lambda key: build_grasp(obj, contacts_of(np.array(key)), **build_opts))
     best: dict[str, Any] = {"f": math.inf, "key": None}
 
     def f(u: np.ndarray) -> float:
@@ -582,20 +319,10 @@ def _optimize(problem: str, obj: GraspObject, contacts_of: Callable[[np.ndarray]
 
     empty["objective_start"] = reported(f_start)  # nan when the start is invalid
     if best["key"] is None or best["f"] >= PENALTY:
-        why = (f"the start does not build: {g_start}" if isinstance(g_start, str)
-               else "no profile where the criterion applies")
-        return SynthesisResult(status="failed", x=None, objective_value=math.nan,
-                               certificate=None, spectral_abscissa=math.nan, contacts=(),
-                               grasp=None, within_friction=False,
-                               evaluations=build.evaluations,
-                               message=f"no valid profile found ({why})", **empty)
+        return _no_profile(g_start, build.evaluations, empty)
     x = np.array(best["key"])
     contacts = tuple(contacts_of(x))
-    grasp = build_grasp(obj, contacts, **{**opts, "check_jacobian": True})
-    cert = certify(grasp.system, method)
-    sa = spectral_abscissa(grasp.system)
-    within = bool(in_cones(contacts) and all(c.utilization <= 1.0 + 1e-9
-                                             for c in grasp.contacts))
+    grasp, cert, sa, within = _recertified(obj, contacts, opts, method, in_cones)
     if cert.certified:
         status = "optimal" if converged else "certified"
     else:
@@ -697,13 +424,13 @@ def best_preload_profile(
     if solver == "ipopt" and objective != "ratio":
         raise ValueError("solver='ipopt' supports objective='ratio' only (the margin is not a "
                          "level of the Cholesky formulation); use solver='powell'")
-    obj, contacts, base = _setup(source)
+    obj, contacts, base = grasp_source(source)
     opts = {**base, **(build_options or {})}
     fm = float(friction_margin)
     if not 0.0 <= fm < 1.0:
         raise ValueError(f"friction_margin must lie in [0, 1) (got {friction_margin})")
     n = len(contacts)
-    f0 = np.array([_normal_force(c) for c in contacts])
+    f0 = np.array([normal_force(c) for c in contacts])
     fb = _per_contact_bounds(force_bounds, n, lambda i: (0.5 * f0[i], 2.0 * f0[i]),
                              "force_bounds")
     if any(lo <= 0 for lo, _ in fb):
@@ -778,7 +505,7 @@ def _ipopt_profile(contacts: Sequence[FingerContact], obj: GraspObject,
 
     from ..design.nonlinear import design_nonlinear
 
-    _check_method(method)
+    check_method(method)
     if n_starts < 1:
         raise ValueError(f"n_starts must be at least 1 (got {n_starts})")
     k = len(contacts)
@@ -786,7 +513,7 @@ def _ipopt_profile(contacts: Sequence[FingerContact], obj: GraspObject,
     L = obj.size
     F = preload_wrench_function(obj, contacts, load=opts.get("load", (0.0, 0.0, 0.0)))
     build_opts = {**opts, "check_jacobian": False}
-    build = _Builder(lambda key: build_grasp(obj, contacts_of(np.array(key)), **build_opts))
+    build = GraspBuilder(lambda key: build_grasp(obj, contacts_of(np.array(key)), **build_opts))
     dref = np.array([float(laws[i].approach_for_force(x0[i])) for i in range(k)])
     dlo = np.array([float(laws[i].approach_for_force(lower[i])) for i in range(k)]) / dref
     dhi = np.array([float(laws[i].approach_for_force(upper[i])) for i in range(k)]) / dref
@@ -898,18 +625,10 @@ def _ipopt_profile(contacts: Sequence[FingerContact], obj: GraspObject,
                   solver_status=solver_status, runs=tuple(runs), certificate_start=cert_start,
                   problem="preload_profile", method=method, objective="ratio")
     if not math.isfinite(best["f"]):
-        why = (f"the start does not build: {g_start}" if isinstance(g_start, str)
-               else "no profile where the criterion applies")
-        return SynthesisResult(status="failed", x=None, objective_value=math.nan,
-                               certificate=None, spectral_abscissa=math.nan, contacts=(),
-                               grasp=None, within_friction=False, evaluations=build.evaluations,
-                               message=f"no valid profile found ({why})", **common)
+        return _no_profile(g_start, build.evaluations, common)
     x = np.array(best["key"])
     cts = tuple(contacts_of(x))
-    grasp = build_grasp(obj, cts, **{**opts, "check_jacobian": True})
-    cert = certify(grasp.system, method)
-    sa = spectral_abscissa(grasp.system)
-    within = bool(in_cones(cts) and all(c.utilization <= 1.0 + 1e-9 for c in grasp.contacts))
+    grasp, cert, sa, within = _recertified(obj, cts, opts, method, in_cones)
     if cert.certified:
         status = "optimal" if best["run"] is not None else "certified"
     else:
@@ -942,8 +661,8 @@ def _exact_profile(result: SynthesisResult, obj: GraspObject,
     """Attach the exact counterpart: maximize ``-spectral_abscissa`` over the same box."""
     if result.x is None:
         return result
-    build = _Builder(lambda key: build_grasp(obj, contacts_of(np.array(key)),
-                                             **{**opts, "check_jacobian": False}))
+    build = GraspBuilder(lambda key: build_grasp(obj, contacts_of(np.array(key)),
+                                                 **{**opts, "check_jacobian": False}))
 
     def system(x: np.ndarray) -> System:
         g = build(tuple(float(v) for v in x))
@@ -1004,7 +723,7 @@ def best_contact_locations(
         Variables ``"<name>.s"``; a position whose equilibrium contact point leaves its face, or
         that loses force closure or sticking, counts as invalid.
     """
-    obj, contacts, base = _setup(source)
+    obj, contacts, base = grasp_source(source)
     opts = {**base, **(build_options or {})}
     n = len(contacts)
     if faces is not None:
