@@ -42,7 +42,8 @@ from ..symbolic.study import table as sub_table
 from .family import AffineFamily, LinearConstraints, affine_parts
 from .result import DesignResult
 
-__all__ = ["PROBLEMS", "DesignStudy", "load_design_study", "run_design_study"]
+__all__ = ["PROBLEMS", "DesignStudy", "build_design_study", "load_design_study",
+           "run_design_study"]
 
 PROBLEMS = ("max_parameter", "max_asymmetry", "min_damping", "nonlinear")
 _TOP = {"name", "description", "parameters", "system", "design"}
@@ -68,10 +69,11 @@ class DesignStudy:
 
 def load_design_study(path: str | os.PathLike[str]) -> DesignStudy:
     """Parse a design study file (schema in the module docstring); ModelError naming the key."""
-    return load_study(path, _build)
+    return load_study(path, build_design_study)
 
 
-def _build(loc: Located, data: dict[str, Any]) -> DesignStudy:
+def build_design_study(loc: Located, data: dict[str, Any]) -> DesignStudy:
+    """The :class:`DesignStudy` of a parsed study table (``loc`` locates keys for errors)."""
     symbols, psys = parse_header(loc, data, _TOP, allow_no_parameters=True)
     spec = sub_table(loc, data, "design", True)
     check_keys(loc, spec, _DESIGN, "design", "design")
@@ -105,6 +107,9 @@ def _build(loc: Located, data: dict[str, Any]) -> DesignStudy:
             raise err(key, f"must be an integer >= {lo}")
     return DesignStudy(data.get("name"), data.get("description"), psys, problem, method,
                        objective, bounds, constraints, exact, n_starts, seed)
+
+
+_build = build_design_study  # the name asymdesign.study still imports
 
 
 def _bounds(loc: Located, spec: Any, symbols: dict[str, sp.Symbol]) -> dict[str, tuple]:
