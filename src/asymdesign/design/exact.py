@@ -25,18 +25,15 @@ from __future__ import annotations
 import functools
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-import scipy.linalg as la
 import sympy as sp
 from scipy.optimize import Bounds, minimize
 
-from ..errors import ModelError
-from ..exact import spectral_abscissa
-from ..scan import Limit, brent_refine, scan_limit
+from ..scan import Limit, scan_limit
 from ..system import System
+from .exact_problem import ExactProblem, stability_margin
 from .family import AffineFamily, LinearConstraints
 from .ipopt_options import IPOPT_SUCCESS, ipopt_options
 from .result import ExactOptimum
@@ -64,8 +61,6 @@ LIENARD_CHIPART_MAX_N = 3
 RADIUS_FACTOR = 1e6
 #: Normalized Liénard–Chipart conditions are constrained to ``>= LC_MARGIN`` (value 1 at start).
 LC_MARGIN = 1e-10
-#: Steps ``delta`` tried from a candidate back toward ``start``: ``theta = 1 - delta``.
-_PULL_BACK_STEPS = (1e-12, 1e-10, 1e-8, 1e-6, 1e-4, 1e-3, 1e-2, 0.1, 0.5, 1.0)
 #: IPOPT options of the Liénard–Chipart search beyond the shared ones.
 _LC_IPOPT = {"ipopt.acceptable_tol": 1e-7}
 
@@ -73,19 +68,6 @@ _LC_IPOPT = {"ipopt.acceptable_tol": 1e-7}
 # ---------------------------------------------------------------------------------------------
 # shared machinery
 # ---------------------------------------------------------------------------------------------
-def _margin(system_of: Callable[[Any], System], eps: float) -> Callable[[Any], float]:
-    """``p -> spectral_abscissa(system_of(p)) + eps``; ``inf`` when the system is invalid."""
-
-    def value(p: Any) -> float:
-        try:
-            sa = spectral_abscissa(system_of(p))
-        except (ModelError, la.LinAlgError, ValueError):
-            return math.inf
-        return sa + eps if math.isfinite(sa) else math.inf
-
-    return value
-
-
 def _check_eps(eps: float) -> float:
     eps = float(eps)
     if not (math.isfinite(eps) and eps >= 0.0):
@@ -168,7 +150,7 @@ def exact_max_scale(
     t0 = lo if start is None else float(start)
     if not lo <= t0 <= hi:
         raise ValueError(f"start = {t0} is outside [lo, hi] = [{lo}, {hi}]")
-    value = _margin(lambda t: make_system(float(t)), eps)
+    value = stability_margin(lambda t: make_system(float(t)), eps)
     v0 = value(t0)
     if not v0 <= 0.0:
         return ExactOptimum(
@@ -190,181 +172,7 @@ def exact_max_scale(
                         res.bracket, msg)
 
 
-# ---------------------------------------------------------------------------------------------
-# problem data shared by the multi-variable searches
-# ---------------------------------------------------------------------------------------------
-@dataclass
-class _Problem:
-    """A design problem ``maximize f(x)`` s.t. linear constraints and exact stability."""
-
-    dim: int
-    start: np.ndarray
-    eps: float
-    value: Callable[[np.ndarray], float]      # spectral abscissa + eps (<= 0: stable)
-    objective: Callable[[np.ndarray], float]
-    lower: np.ndarray                          # user bounds, +-inf where absent
-    upper: np.ndarray
-    A: np.ndarray                              # (m, dim), possibly m = 0
-    b: np.ndarray
-    scale: np.ndarray                          # typical variable scales (> 0)
-    radius: float                              # artificial bound on |x_i - start_i|
-    linear: np.ndarray | None = None           # c for linear objectives
-    nonlinear: Callable[[np.ndarray], np.ndarray] | None = None  # g(x) <= 0 feasible
-
-    @property
-    def art_lower(self) -> np.ndarray:
-        return np.where(np.isfinite(self.lower), self.lower, self.start - self.radius)
-
-    @property
-    def art_upper(self) -> np.ndarray:
-        return np.where(np.isfinite(self.upper), self.upper, self.start + self.radius)
-
-    def feasible(self, x: np.ndarray) -> bool:
-        """Linear constraints to the relative rounding tolerance ``1e-12``; nonlinear
-        constraints ``g(x) <= 1e-12``."""
-        tol = 1e-12
-        if np.any(x < self.lower - tol * (1.0 + np.abs(self.lower))):
-            return False
-        if np.any(x > self.upper + tol * (1.0 + np.abs(self.upper))):
-            return False
-        if self.A.shape[0] and np.any(self.A @ x > self.b + tol * (1.0 + np.abs(self.b))):
-            return False
-        if self.nonlinear is not None:
-            g = self._g(x)
-            if g.size and not bool(np.all(g <= tol)):  # NaN counts as violated
-                return False
-        return True
-
-    def _g(self, x: np.ndarray) -> np.ndarray:
-        assert self.nonlinear is not None
-        try:
-            return np.atleast_1d(np.asarray(self.nonlinear(np.asarray(x, dtype=np.float64)),
-                                            dtype=np.float64)).ravel()
-        except (ModelError, ValueError, ArithmeticError):
-            return np.array([math.inf])
-
-    def verified(self, x: np.ndarray) -> bool:
-        return bool(np.all(np.isfinite(x))) and self.feasible(x) and self.value(x) <= 0.0
-
-    def theta_linear(self, x0: np.ndarray, d: np.ndarray, cap: float = 1.0) -> float:
-        """Largest ``theta`` in ``[0, cap]`` with ``x0 + theta d`` satisfying the linear
-        constraints (``x0`` feasible)."""
-        theta = cap
-        rows = [(self.A, self.b)] if self.A.shape[0] else []
-        eye = np.eye(self.dim)
-        rows += [(eye, self.upper), (-eye, -self.lower)]
-        for A, b in rows:
-            ad_ = A @ d
-            slack = b - A @ x0
-            with np.errstate(divide="ignore", invalid="ignore"):
-                lim = np.where(ad_ > 0, slack / ad_, np.inf)
-            lim = lim[np.isfinite(lim)]
-            if lim.size:
-                theta = min(theta, float(np.min(lim)))
-        return max(theta, 0.0)
-
-    def pull_back(self, x_c: np.ndarray, xtol: float = 1e-13) -> np.ndarray | None:
-        """The verified point nearest ``x_c`` on the segment from ``start`` toward ``x_c``.
-
-        Linear constraints are enforced exactly (largest feasible ``theta``); stability by the
-        steps :data:`_PULL_BACK_STEPS` from the candidate toward ``start`` and Brent's method
-        between the last unstable and the first stable step. ``None`` when only ``start`` is
-        verified (or the candidate is not finite).
-        """
-        x_c = np.asarray(x_c, dtype=np.float64)
-        if not np.all(np.isfinite(x_c)):
-            return None
-        d = x_c - self.start
-        if not np.any(d):
-            return None
-        th_max = self.theta_linear(self.start, d)
-        if th_max <= 0.0:
-            return None
-
-        def point(theta: float) -> np.ndarray:
-            return np.clip(self.start + theta * d, self.lower, self.upper)
-
-        def g(theta: float) -> float:
-            x = point(theta)
-            return self.value(x) if self.feasible(x) else math.inf
-
-        prev_bad = None
-        for delta in (0.0, *_PULL_BACK_STEPS):
-            theta = th_max * (1.0 - delta)
-            if theta <= 0.0:
-                break
-            if g(theta) <= 0.0:
-                if prev_bad is not None:
-                    theta, _ = brent_refine(g, theta, prev_bad, xtol)
-                return point(theta)
-            prev_bad = theta
-        return None
-
-    def push_out(self, x_v: np.ndarray, u: np.ndarray, xtol: float = 1e-13) -> np.ndarray:
-        """Move the verified ``x_v`` along ``x_v + theta u``, ``theta`` in ``[0, 1]`` (within the
-        linear constraints), to the crossing of ``spectral_abscissa = -eps``: recovers the safety
-        margin a solver leaves. Returns a verified point (``x_v`` when no step verifies)."""
-        if not np.any(u):
-            return x_v
-        th_cap = self.theta_linear(x_v, u)
-        if th_cap <= 0.0:
-            return x_v
-
-        def point(theta: float) -> np.ndarray:
-            return np.clip(x_v + theta * u, self.lower, self.upper)
-
-        def g(theta: float) -> float:
-            x = point(theta)
-            return self.value(x) if self.feasible(x) else math.inf
-
-        good = 0.0
-        for rel in (1e-10, 1e-8, 1e-6, 1e-4, 1e-2, 1.0):
-            theta = th_cap * rel
-            if g(theta) <= 0.0:
-                good = theta
-            else:
-                good, _ = brent_refine(g, good, theta, xtol)
-                break
-        x = point(good)
-        return x if good > 0.0 and self.verified(x) else x_v
-
-    def ascent_direction(self, x: np.ndarray, step: float = 1e-3) -> np.ndarray:
-        """``step`` (in scaled variables) along the linear objective, projected off the
-        constraints active at ``x``; zero for nonlinear objectives."""
-        if self.linear is None:
-            return np.zeros(self.dim)
-        s = self.scale
-        u = self.linear * s  # ascent in z = (x - start) / s
-        tol = 1e-9
-        with np.errstate(invalid="ignore"):
-            near_hi = x >= self.upper - tol * (1.0 + np.abs(self.upper))
-            near_lo = x <= self.lower + tol * (1.0 + np.abs(self.lower))
-        for _ in range(2):
-            at_hi = near_hi & (u > 0)
-            at_lo = near_lo & (u < 0)
-            u = np.where(at_hi | at_lo, 0.0, u)
-            if self.A.shape[0]:
-                act = self.A @ x >= self.b - tol * (1.0 + np.abs(self.b))
-                if np.any(act):
-                    As = self.A[act] * s
-                    u = u - As.T @ np.linalg.lstsq(As @ As.T, As @ u, rcond=None)[0]
-        nrm = float(np.max(np.abs(u)))
-        if nrm == 0.0 or float(self.linear @ (s * u)) <= 0.0:
-            return np.zeros(self.dim)
-        return s * (step * u / nrm)
-
-    def polish(self, x_v: np.ndarray) -> np.ndarray:
-        """:meth:`push_out` along the ray from ``start`` and along :meth:`ascent_direction`."""
-        best = x_v
-        for _ in range(2):
-            for u in (1e-3 * (best - self.start), self.ascent_direction(best)):
-                x = self.push_out(best, u)
-                if self.objective(x) > self.objective(best):
-                    best = x
-        return best
-
-
-def _random_starts(prob: _Problem, k: int, rng: np.random.Generator,
+def _random_starts(prob: ExactProblem, k: int, rng: np.random.Generator,
                    max_tries: int = 40) -> list[np.ndarray]:
     """Up to ``k`` random verified points: uniform in the (finite-ized) box around ``start``,
     shrinking toward ``start`` after repeated rejections."""
@@ -387,7 +195,7 @@ def _random_starts(prob: _Problem, k: int, rng: np.random.Generator,
     return out
 
 
-def _result(prob: _Problem, x: np.ndarray | None, method: str, status: str, message: str,
+def _result(prob: ExactProblem, x: np.ndarray | None, method: str, status: str, message: str,
             bracket: tuple[float, float] | None = None) -> ExactOptimum:
     if x is None:
         sa = prob.value(prob.start) - prob.eps
@@ -396,7 +204,7 @@ def _result(prob: _Problem, x: np.ndarray | None, method: str, status: str, mess
                         float(prob.value(x) - prob.eps), prob.eps, bracket, message)
 
 
-def _artificial_active(prob: _Problem, x: np.ndarray) -> np.ndarray:
+def _artificial_active(prob: ExactProblem, x: np.ndarray) -> np.ndarray:
     """Mask of the variables at their artificial bound ``|x_i - start_i| = radius``."""
     d = x - prob.start
     up = ~np.isfinite(prob.upper) & (d >= 0.99 * prob.radius)
@@ -404,7 +212,7 @@ def _artificial_active(prob: _Problem, x: np.ndarray) -> np.ndarray:
     return up | down
 
 
-def _finish(prob: _Problem, best: np.ndarray, improved: bool, converged: bool, method: str,
+def _finish(prob: ExactProblem, best: np.ndarray, improved: bool, converged: bool, method: str,
             notes: list[str]) -> ExactOptimum:
     """Unboundedness check and status of a multi-variable search."""
     f_best, f_start = prob.objective(best), prob.objective(prob.start)
@@ -520,7 +328,7 @@ def _lc_constraints(family: AffineFamily, start: np.ndarray, eps: float):
     return ca.Function("lc", [x], [g_norm]), len(keep)
 
 
-def _lc_search(prob: _Problem, family: AffineFamily, starts: list[np.ndarray]
+def _lc_search(prob: ExactProblem, family: AffineFamily, starts: list[np.ndarray]
                ) -> tuple[list[np.ndarray], bool, list[str]]:
     """IPOPT from each start; returns the pulled-back verified candidates."""
     import casadi as ca
@@ -573,7 +381,7 @@ def _lc_search(prob: _Problem, family: AffineFamily, starts: list[np.ndarray]
 # ---------------------------------------------------------------------------------------------
 # derivative-free search on the spectral abscissa
 # ---------------------------------------------------------------------------------------------
-def _df_search(prob: _Problem, starts: list[np.ndarray], maxiter: int | None = None
+def _df_search(prob: ExactProblem, starts: list[np.ndarray], maxiter: int | None = None
                ) -> tuple[list[np.ndarray], bool, list[str]]:
     """COBYLA (``-(abscissa + eps) >= 0`` and linear constraints), Nelder–Mead with a penalty
     when COBYLA fails; candidates pulled back to verified points."""
@@ -606,11 +414,11 @@ def _df_search(prob: _Problem, starts: list[np.ndarray], maxiter: int | None = N
         An = As / nrm[:, None]
         cons.append({"type": "ineq", "fun": lambda z: rhs - An @ z})
     if prob.nonlinear is not None:
-        g_scale = np.maximum(np.abs(prob._g(prob.start)), 1e-8)
+        g_scale = np.maximum(np.abs(prob.constraint_values(prob.start)), 1e-8)
         g_scale[~np.isfinite(g_scale)] = 1.0
 
         def g_user(z: np.ndarray) -> np.ndarray:
-            g = prob._g(x_of(z))
+            g = prob.constraint_values(x_of(z))
             g = np.where(np.isfinite(g), g, 1e6)
             return -(g / g_scale) if g.shape == g_scale.shape else -g
 
@@ -623,7 +431,7 @@ def _df_search(prob: _Problem, starts: list[np.ndarray], maxiter: int | None = N
         if prob.A.shape[0]:
             viol += float(np.sum(np.maximum(prob.A @ x - prob.b, 0.0)))
         if prob.nonlinear is not None:
-            g = prob._g(x)
+            g = prob.constraint_values(x)
             viol += float(np.sum(np.where(np.isfinite(g), np.maximum(g, 0.0), 1e6)))
         return fobj(z) + 1e3 * viol
 
@@ -688,7 +496,7 @@ def _bounds_arrays(lower: Any, upper: Any, dim: int) -> tuple[np.ndarray, np.nda
     return lo, hi
 
 
-def _exact_1d(prob: _Problem, n_grid: int, xtol: float) -> ExactOptimum:
+def _exact_1d(prob: ExactProblem, n_grid: int, xtol: float) -> ExactOptimum:
     """One variable: bracket + Brent along ``x`` in the objective's ascent direction."""
     c = float(prob.linear[0])
     x0 = float(prob.start[0])
@@ -805,8 +613,8 @@ def exact_optimum(
     scale = _variable_scale(family, x0, lower, upper)
     if radius is None:
         radius = RADIUS_FACTOR * max(1.0, float(np.max(np.abs(x0))), float(np.max(scale)))
-    prob = _Problem(dim, x0, eps, _margin(family.at, eps), lambda x: float(c @ x), lower, upper,
-                    A, b, scale, float(radius), c)
+    prob = ExactProblem(dim, x0, eps, stability_margin(family.at, eps), lambda x: float(c @ x),
+                        lower, upper, A, b, scale, float(radius), c)
     name = {"bracket": METHOD_BRACKET, "lienard-chipart": METHOD_LIENARD_CHIPART,
             "derivative-free": METHOD_DERIVATIVE_FREE}
     chosen = method
@@ -915,9 +723,9 @@ def exact_optimum_nonlinear(
     def objective(x: np.ndarray) -> float:
         return float(objective_fn(np.asarray(x, dtype=np.float64)))
 
-    prob = _Problem(dim, x0, eps, _margin(lambda p: make_system(np.asarray(p, dtype=float)), eps),
-                    objective, lower, upper, np.zeros((0, dim)), np.zeros(0), scale,
-                    float(radius), None, constraints)
+    value = stability_margin(lambda p: make_system(np.asarray(p, dtype=float)), eps)
+    prob = ExactProblem(dim, x0, eps, value, objective, lower, upper, np.zeros((0, dim)),
+                        np.zeros(0), scale, float(radius), None, constraints)
     if not prob.feasible(x0):
         return _result(prob, None, METHOD_DERIVATIVE_FREE, "failed",
                        "start is outside the bounds or violates the constraints; no search done")
