@@ -27,6 +27,7 @@ import numpy as np
 
 from ..criteria import METHODS, Invariants
 from ..errors import ModelError
+from .ipopt_options import casadi_module
 
 __all__ = ["BEST", "DESIGN_FORMS", "DesignForm", "design_form", "design_method"]
 
@@ -39,12 +40,6 @@ def _symmetric_block(X: Any, S: Any) -> Any:
     """``[[X, S], [S^T, X]]`` symmetrized for cvxpy (exactly symmetric data)."""
     B = cp.bmat([[X, S], [S.T, X]])
     return 0.5 * (B + B.T)
-
-
-def _casadi() -> Any:
-    import casadi as ca
-
-    return ca
 
 
 @dataclass(frozen=True)
@@ -92,7 +87,7 @@ def _shapiro_level(kd: Any, ka: Any, s: Any, eye: np.ndarray) -> list[Any]:
 
 
 def _shapiro_blocks(M: Any, Kd: Any, Kp: Any, lv: Any, p: Any) -> list[Any]:
-    ca = _casadi()
+    ca = casadi_module()
     Ks, Ka = 0.5 * (Kp + Kp.T), 0.5 * (Kp - Kp.T)
     a, b = lv[0], lv[1]
     return [Ks - a * M, Kd - b * M,
@@ -121,7 +116,7 @@ def _damping_level(kd: Any, ka: Any, s: Any, eye: np.ndarray) -> list[Any]:
 
 
 def _damping_blocks(M: Any, Kd: Any, Kp: Any, lv: Any, p: Any) -> list[Any]:
-    ca = _casadi()
+    ca = casadi_module()
     Ks, Ka = 0.5 * (Kp + Kp.T), 0.5 * (Kp - Kp.T)
     a = lv[0]
     out = [Ks - a * M, ca.vertcat(ca.horzcat(Kd, Ka), ca.horzcat(Ka.T, a * Kd))]

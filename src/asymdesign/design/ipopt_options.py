@@ -1,5 +1,7 @@
 """The one IPOPT configuration of the design problems (CasADi ``nlpsol`` options).
 
+:func:`casadi_module` imports CasADi on first use (an optional dependency of the designs).
+
 :data:`IPOPT_OPTIONS` are the options every IPOPT solve of the package starts from (quiet, 500
 iterations, tolerance ``1e-10``); each problem adds what its formulation needs through
 :func:`ipopt_options`, visibly: the exact Liénard–Chipart search of
@@ -12,7 +14,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
-__all__ = ["IPOPT_OPTIONS", "IPOPT_SUCCESS", "ipopt_options"]
+__all__ = ["IPOPT_OPTIONS", "IPOPT_SUCCESS", "casadi_module", "ipopt_options"]
 
 #: Options shared by every IPOPT solve.
 IPOPT_OPTIONS: dict[str, Any] = {
@@ -42,3 +44,10 @@ def ipopt_options(*overrides: Mapping[str, Any] | None) -> dict[str, Any]:
     for extra in overrides:
         out.update(extra or {})
     return out
+
+
+def casadi_module() -> Any:
+    """The ``casadi`` module, imported on first use."""
+    import casadi
+
+    return casadi

@@ -42,15 +42,22 @@ from typing import Any
 import numpy as np
 import sympy as sp
 
-from ..criteria import Certificate, InputError, invariants
+from ..criteria import Certificate, invariants
 from ..errors import ModelError
 from ..symbolic.parametric import ParametricSystem, to_casadi_matrix
 from ..system import System
 from .exact import exact_optimum_nonlinear
-from .family import AffineFamily, LinearConstraints
 from .finish import attach_exact, certified_toward, constrained
 from .forms import design_form, design_method
-from .ipopt_options import IPOPT_SUCCESS, ipopt_options
+from .ipopt_options import IPOPT_SUCCESS, casadi_module, ipopt_options
+from .parametrization import (
+    Parametrization,
+    casadi_expression,
+    design_box,
+    numeric_roots,
+    symbolic_parameters,
+    user_constraints,
+)
 from .result import DesignResult, ExactOptimum
 
 __all__ = [
@@ -81,203 +88,6 @@ _NLP_IPOPT: dict[str, Any] = {
 _FEAS_TOL = 1e-9
 
 
-def _casadi():
-    import casadi as ca
-
-    return ca
-
-
-# ---------------------------------------------------------------------------------------------
-# the parametrization
-# ---------------------------------------------------------------------------------------------
-@dataclass(frozen=True)
-class Parametrization:
-    """``p -> (M(p), Kd(p), Kp(p))`` as a CasADi function, with its symbolic origin if any.
-
-    Attributes
-    ----------
-    function : casadi.Function
-        One vector input of length ``dim``, three ``n x n`` outputs.
-    dim, n : int
-    names : tuple of str
-    psys : ParametricSystem or None
-    input_error : callable or None
-        ``x -> InputError``, the rounding bound of the matrices :meth:`system` forms at ``x``
-        (:meth:`AffineFamily.input_error` for an affine family: ``K0 + sum_i x_i K_i`` can
-        cancel); charged to every certificate of the design. ``None``: no bound is known and
-        the evaluated float matrices are certified as they are.
-    """
-
-    function: Any
-    dim: int
-    n: int
-    names: tuple[str, ...]
-    psys: ParametricSystem | None = None
-    input_error: Callable[[np.ndarray], InputError] | None = None
-
-    @classmethod
-    def create(cls, param: Any) -> Parametrization:
-        """From a ``ParametricSystem`` (via ``to_casadi``), an ``AffineFamily`` or a
-        ``casadi.Function``."""
-        ca = _casadi()
-        if isinstance(param, Parametrization):
-            return param
-        if isinstance(param, AffineFamily):
-            return cls._from_family(param)
-        psys = param if isinstance(param, ParametricSystem) else None
-        F = param.to_casadi() if psys is not None else param
-        if not isinstance(F, ca.Function):
-            raise ModelError("the parametrization must be a ParametricSystem, an AffineFamily or a "
-                             "casadi.Function")
-        if F.n_in() != 1 or F.n_out() != 3:
-            raise ModelError(f"the casadi.Function must map one vector to (M, Kd, Kp); it has "
-                             f"{F.n_in()} input(s) and {F.n_out()} output(s)")
-        shapes = [F.size_out(i) for i in range(3)]
-        n = shapes[0][0]
-        if any(s != (n, n) for s in shapes):
-            raise ModelError(f"M, Kd, Kp must be square of one size (got shapes {shapes})")
-        dim = F.numel_in(0)
-        names = (tuple(p.name for p in psys.params) if psys is not None
-                 else tuple(f"p{i}" for i in range(dim)))
-        return cls(F, dim, n, names, psys)
-
-    @classmethod
-    def _from_family(cls, fam: AffineFamily) -> Parametrization:
-        ca = _casadi()
-        x = ca.SX.sym("x", fam.dim)
-        Kp = ca.SX(ca.DM(fam.K0))
-        for i, K in enumerate(fam.K):
-            Kp = Kp + x[i] * ca.DM(K)
-        F = ca.Function("family", [x], [ca.DM(fam.M), ca.DM(fam.Kd), Kp], ["p"], ["M", "Kd", "Kp"])
-        return cls(F, fam.dim, fam.n, tuple(fam.names), input_error=fam.input_error)
-
-    def error(self, x: Sequence[float]) -> InputError | None:
-        """:attr:`input_error` at ``x`` (``None`` when no bound is known)."""
-        return None if self.input_error is None else self.input_error(np.ravel(x))
-
-    def matrices(self, x: Sequence[float]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Numeric ``M, Kd, Kp`` at ``x``."""
-        out = self.function(np.asarray(x, dtype=np.float64))
-        return tuple(np.array(m.full(), dtype=np.float64) for m in out)  # type: ignore[return-value]
-
-    def system(self, x: Sequence[float]) -> System:
-        """The validated :class:`System` at ``x`` (``ModelError`` where ``M`` or ``Kd`` is not
-        positive definite)."""
-        M, Kd, Kp = self.matrices(x)
-        label = ", ".join(f"{nm}={v:g}" for nm, v in zip(self.names, np.ravel(x), strict=True))
-        return System(M, Kd, Kp, name=f"design({label})")
-
-
-def _symbolic(par: Parametrization):
-    """A symbol vector ``p`` (SX when the function expands, else MX) and ``M, Kd, Kp`` of it."""
-    ca = _casadi()
-    F = par.function
-    if not F.is_a("SXFunction"):
-        try:
-            F = F.expand()
-        except RuntimeError:
-            p = ca.MX.sym("p", par.dim)
-            return p, F(p)
-    p = ca.SX.sym("p", par.dim)
-    return p, F(p)
-
-
-# ---------------------------------------------------------------------------------------------
-# objectives and constraints
-# ---------------------------------------------------------------------------------------------
-def _expression(spec: Any, p: Any, par: Parametrization, symbol: Any, what: str) -> Any:
-    """A CasADi column expression of ``p`` from a user specification (see design_nonlinear)."""
-    ca = _casadi()
-    if isinstance(spec, ca.Function):
-        if spec.n_in() != 1 or spec.numel_in(0) != par.dim:
-            raise ModelError(f"{what}: the casadi.Function must take one vector of length "
-                             f"{par.dim}")
-        return ca.vec(spec(p))
-    if isinstance(spec, (ca.SX, ca.MX)):
-        if symbol is None:
-            raise ModelError(f"{what}: a CasADi expression needs its parameter symbol "
-                             "(pass symbol=...) or use a casadi.Function / callable")
-        return ca.vec(ca.Function("spec", [symbol], [spec])(p))
-    if isinstance(spec, str):
-        if spec not in par.names:
-            raise ModelError(f"{what}: unknown parameter {spec!r}; parameters: "
-                             f"{', '.join(par.names)}")
-        return p[par.names.index(spec)]
-    if isinstance(spec, sp.Basic):
-        return _sympy_expression(spec, p, par, what)
-    if callable(spec):
-        return ca.vec(spec(p))
-    vec = np.asarray(spec, dtype=np.float64).ravel()
-    if vec.shape != (par.dim,):
-        raise ModelError(f"{what}: a linear objective needs {par.dim} coefficient(s), got "
-                         f"{vec.size}")
-    return ca.dot(ca.DM(vec), p)
-
-
-def _sympy_expression(expr: sp.Basic, p: Any, par: Parametrization, what: str) -> Any:
-    ca = _casadi()
-    if par.psys is None:
-        raise ModelError(f"{what}: SymPy expressions need a ParametricSystem parametrization")
-    params = par.psys.params
-    extra = sp.Matrix([expr]).free_symbols - set(params)
-    if extra:
-        raise ModelError(f"{what}: undeclared symbol(s) {', '.join(sorted(map(str, extra)))}")
-    if isinstance(p, ca.MX):
-        raise ModelError(f"{what}: SymPy expressions need an SX parametrization")
-    mat = expr if isinstance(expr, sp.MatrixBase) else sp.Matrix([expr])
-    return ca.vec(to_casadi_matrix(_numeric_roots(sp.Matrix(mat)), params, p))
-
-
-def _numeric_roots(mat: sp.MatrixBase) -> sp.MatrixBase:
-    """Replace algebraic numbers (``CRootOf``) by 30-digit floats (lambdify cannot translate)."""
-    roots = set().union(*(e.atoms(sp.CRootOf) for e in mat))
-    if not roots:
-        return mat
-    return mat.xreplace({r: sp.Float(r.evalf(30), 30) for r in roots})
-
-
-def _user_constraints(constraints: Any, p: Any, par: Parametrization, symbol: Any) -> Any:
-    """``g(p)`` (all entries must be ``<= 0``) stacked into one column, or None."""
-    ca = _casadi()
-    if constraints is None:
-        return None
-    items = constraints if isinstance(constraints, (list, tuple)) else [constraints]
-    rows = []
-    for k, item in enumerate(items):
-        if isinstance(item, LinearConstraints):
-            item.check(par.dim)
-            if item.A is not None:
-                rows.append(ca.mtimes(ca.DM(np.atleast_2d(item.A)), p)
-                            - ca.DM(np.atleast_1d(item.b)))
-            continue
-        rows.append(_expression(item, p, par, symbol, f"constraint {k}"))
-    return ca.vertcat(*rows) if rows else None
-
-
-def _box(par: Parametrization, lb: Any, ub: Any, constraints: Any) -> tuple[np.ndarray, ...]:
-    def vec(v: Any, fill: float) -> np.ndarray:
-        if v is None:
-            return np.full(par.dim, fill)
-        out = np.atleast_1d(np.asarray(v, dtype=np.float64)).ravel()
-        if out.shape == (1,) and par.dim > 1:
-            out = np.full(par.dim, out[0])
-        if out.shape != (par.dim,):
-            raise ModelError(f"bounds need {par.dim} entries, got {out.size}")
-        return out
-
-    lo, hi = vec(lb, -np.inf), vec(ub, np.inf)
-    items = constraints if isinstance(constraints, (list, tuple)) else [constraints]
-    for item in items:
-        if isinstance(item, LinearConstraints):
-            if item.lower is not None:
-                lo = np.maximum(lo, item.lower)
-            if item.upper is not None:
-                hi = np.minimum(hi, item.upper)
-    if np.any(np.isnan(lo)) or np.any(np.isnan(hi)) or np.any(lo > hi):
-        raise ModelError("lower bounds exceed upper bounds (or are NaN): the box is empty")
-    return lo, hi
-
-
 # ---------------------------------------------------------------------------------------------
 # criterion blocks
 # ---------------------------------------------------------------------------------------------
@@ -298,14 +108,14 @@ def _initial_levels(method: str, system: System | None) -> np.ndarray:
 
 
 def _tril(X: Any) -> Any:
-    ca = _casadi()
+    ca = casadi_module()
     m = X.shape[0]
     return ca.vertcat(*[X[i, j] for j in range(m) for i in range(j, m)])
 
 
 def _lower(v: Any, m: int) -> Any:
     """Lower-triangular ``L`` filled column-wise from ``v``."""
-    ca = _casadi()
+    ca = casadi_module()
     L = (ca.MX if isinstance(v, ca.MX) else ca.SX)(m, m)
     k = 0
     for j in range(m):
@@ -370,7 +180,7 @@ class _Setup:
 
 
 def _variables(p: Any, count: int, name: str) -> Any:
-    ca = _casadi()
+    ca = casadi_module()
     return (ca.MX if isinstance(p, ca.MX) else ca.SX).sym(name, count)
 
 
@@ -387,7 +197,7 @@ def _cholesky_parts(st: _Setup, center: bool, t: Any):
     The diagonal bounds are *variable* bounds, so IPOPT keeps every iterate's diagonal strictly
     above them (``delta`` in the main NLP, ``0`` for the shifted centering blocks).
     """
-    ca = _casadi()
+    ca = casadi_module()
     M, Kd, Kp = st.matrices
     nl = len(_levels(st.method))
     lv = _variables(st.p, nl, "lv")
@@ -416,7 +226,7 @@ def _cholesky_parts(st: _Setup, center: bool, t: Any):
 
 def _block_scales(st: _Setup, starts: np.ndarray) -> list[float]:
     """Magnitude of each criterion block over the start points (positive, finite)."""
-    ca = _casadi()
+    ca = casadi_module()
     M, Kd, Kp = st.matrices
     nl = len(_levels(st.method))
     lv = _variables(st.p, nl, "lv")
@@ -440,7 +250,7 @@ def _build(st: _Setup, center: bool) -> _NLP:
     smallest eigenvalue margin ``t`` of the scaled blocks, ``X/s - t I = L L^T``, whatever the
     formulation: for affine ``Kp`` and fixed ``M``, ``Kd`` the damping-weighted blocks are affine
     in ``(p, a)``, so the underlying problem is a concave maximization)."""
-    ca = _casadi()
+    ca = casadi_module()
     t = _variables(st.p, 1, "t") if center else None
     empty = _variables(st.p, 0, "none")
     blocks = center or st.formulation == "cholesky"
@@ -484,7 +294,7 @@ def _closed_form_conditions(st: _Setup, starts: np.ndarray
     """
     from ..symbolic.derive import derive
 
-    ca = _casadi()
+    ca = casadi_module()
     psys = st.par.psys
     assert psys is not None
     deriv = derive(psys, st.method, exact=False)
@@ -492,7 +302,7 @@ def _closed_form_conditions(st: _Setup, starts: np.ndarray
     if not conds:
         st.raw_conditions = ca.SX(0, 1)
         return st.raw_conditions, list(deriv.notes), []
-    expr = ca.vec(to_casadi_matrix(_numeric_roots(sp.Matrix(conds)), psys.params, st.p))
+    expr = ca.vec(to_casadi_matrix(numeric_roots(sp.Matrix(conds)), psys.params, st.p))
     fn = ca.Function("conditions", [st.p], [expr])
     values = np.array([np.ravel(fn(p0).full()) for p0 in starts])
     scales = [_magnitude(col[col > 0] if np.any(col > 0) else col) for col in values.T]
@@ -502,7 +312,7 @@ def _closed_form_conditions(st: _Setup, starts: np.ndarray
 
 def _rescale_conditions(st: _Setup, ref: np.ndarray) -> None:
     """Divide the conditions by their values at a certified point (all positive there)."""
-    ca = _casadi()
+    ca = casadi_module()
     values = np.ravel(ca.Function("c", [st.p], [st.raw_conditions])(ref).full())
     st.condition_scales = [_magnitude([v]) for v in values]
     st.conditions = st.raw_conditions / ca.DM(st.condition_scales)
@@ -773,15 +583,15 @@ def _solve_all(st: _Setup, starts: np.ndarray
 
 def _setup(param, objective, lb, ub, method, formulation, constraints, start, n_starts, seed,
            delta, symbol, solver_options) -> tuple[_Setup, np.ndarray, list[str]]:
-    ca = _casadi()
+    ca = casadi_module()
     par = Parametrization.create(param)
     form = _choose_formulation(par, method, formulation)
-    lo, hi = _box(par, lb, ub, constraints)
-    p, mats = _symbolic(par)
-    obj = _expression(objective, p, par, symbol, "objective")
+    lo, hi = design_box(par, lb, ub, constraints)
+    p, mats = symbolic_parameters(par)
+    obj = casadi_expression(objective, p, par, symbol, "objective")
     if obj.numel() != 1:
         raise ModelError(f"the objective must be scalar (got {obj.numel()} entries)")
-    user = _user_constraints(constraints, p, par, symbol)
+    user = user_constraints(constraints, p, par, symbol)
     options = ipopt_options(_NLP_IPOPT, dict(solver_options or {}))
     st = _Setup(par, method, form, p, tuple(mats), obj, user, lo, hi, delta, options)
     st.objective_fn = ca.Function("objective", [p], [obj])
