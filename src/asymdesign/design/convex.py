@@ -50,6 +50,7 @@ from .conic import (
     SOLVER_OPTIONS,
     ConicSolve,
     WhitenedFamily,
+    affine_matrix,
     checked_constraints,
     checked_vector,
     clip_to_bounds,
@@ -60,7 +61,15 @@ from .conic import (
     verified_point,
     whiten_family,
 )
-from .damping import LMI_MARGIN, min_damping
+from .damping import (
+    LEVEL_CAP,
+    LEVEL_GRID,
+    LMI_MARGIN,
+    PD_FLOOR,
+    REF_MARGIN,
+    REF_MARGINS,
+    min_damping,
+)
 from .exact import exact_optimum
 from .family import AffineFamily, LinearConstraints
 from .finish import attach_exact
@@ -68,10 +77,17 @@ from .forms import design_method
 from .result import DesignResult, ExactOptimum
 
 __all__ = [
+    "EMPTY_TOL",
     "EXACT_EPS",
+    "LEVEL_CAP",
+    "LEVEL_GRID",
     "LMI_MARGIN",
+    "PD_FLOOR",
+    "REF_MARGIN",
+    "REF_MARGINS",
     "SOLVER_OPTIONS",
     "WhitenedFamily",
+    "affine_matrix",
     "criterion_constraints",
     "linear_constraints",
     "max_asymmetry",
