@@ -25,18 +25,17 @@ from __future__ import annotations
 import functools
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-import scipy.linalg as la
 import sympy as sp
-from scipy.optimize import Bounds, brentq, minimize
+from scipy.optimize import Bounds, minimize
 
-from ..errors import ModelError
-from ..exact import spectral_abscissa
+from ..scan import Limit, scan_limit
 from ..system import System
+from .exact_problem import ExactProblem, stability_margin
 from .family import AffineFamily, LinearConstraints
+from .ipopt_options import IPOPT_SUCCESS, ipopt_options
 from .result import ExactOptimum
 
 __all__ = [
@@ -56,42 +55,19 @@ METHOD_LIENARD_CHIPART = "lienard-chipart + ipopt"
 METHOD_DERIVATIVE_FREE = "derivative-free"
 
 _METHODS = ("auto", "bracket", "lienard-chipart", "derivative-free")
-_MACHINE_EPS = float(np.finfo(np.float64).eps)
 #: Largest number of degrees of freedom for which ``method="auto"`` uses Liénard–Chipart.
 LIENARD_CHIPART_MAX_N = 3
 #: Default artificial bound: ``radius = RADIUS_FACTOR * max(1, max|start|, max scale)``.
 RADIUS_FACTOR = 1e6
 #: Normalized Liénard–Chipart conditions are constrained to ``>= LC_MARGIN`` (value 1 at start).
 LC_MARGIN = 1e-10
-#: Steps ``delta`` tried from a candidate back toward ``start``: ``theta = 1 - delta``.
-_PULL_BACK_STEPS = (1e-12, 1e-10, 1e-8, 1e-6, 1e-4, 1e-3, 1e-2, 0.1, 0.5, 1.0)
-_IPOPT_OPTIONS = {
-    "ipopt.print_level": 0,
-    "ipopt.sb": "yes",
-    "print_time": 0,
-    "ipopt.max_iter": 500,
-    "ipopt.tol": 1e-10,
-    "ipopt.acceptable_tol": 1e-7,
-}
-_IPOPT_OK = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+#: IPOPT options of the Liénard–Chipart search beyond the shared ones.
+_LC_IPOPT = {"ipopt.acceptable_tol": 1e-7}
 
 
 # ---------------------------------------------------------------------------------------------
 # shared machinery
 # ---------------------------------------------------------------------------------------------
-def _margin(system_of: Callable[[Any], System], eps: float) -> Callable[[Any], float]:
-    """``p -> spectral_abscissa(system_of(p)) + eps``; ``inf`` when the system is invalid."""
-
-    def value(p: Any) -> float:
-        try:
-            sa = spectral_abscissa(system_of(p))
-        except (ModelError, la.LinAlgError, ValueError):
-            return math.inf
-        return sa + eps if math.isfinite(sa) else math.inf
-
-    return value
-
-
 def _check_eps(eps: float) -> float:
     eps = float(eps)
     if not (math.isfinite(eps) and eps >= 0.0):
@@ -99,67 +75,22 @@ def _check_eps(eps: float) -> float:
     return eps
 
 
-def _refine(value: Callable[[float], float], good: float, bad: float,
-            xtol: float) -> tuple[float, float]:
-    """Shrink ``[good, bad]`` (``value(good) <= 0 < value(bad)``, either order) by Brent's method.
-
-    Returns ``(s, u)`` with ``value(s) <= 0`` and ``value(u) > 0`` evaluated, ``s`` the last good
-    point before the first bad one seen from ``good``, ``|u - s|`` within ``xtol`` (plus
-    ``4 eps_mach |s|``) unless the sign changes more than once inside.
-    """
-    evals: dict[float, float] = {}
-
-    def f(t: float) -> float:
-        v = value(t)
-        v = v if math.isfinite(v) else 1.0  # invalid systems count as unstable
-        evals[t] = v
-        return v
-
-    for _ in range(50):
-        if abs(bad - good) <= 2.0 * (xtol + 4.0 * _MACHINE_EPS * max(abs(good), abs(bad))):
-            break
-        lo, hi = (good, bad) if good < bad else (bad, good)
-        try:
-            brentq(f, lo, hi, xtol=xtol, rtol=4.0 * _MACHINE_EPS, maxiter=200)
-        except (ValueError, RuntimeError):
-            pass
-        sgn = 1.0 if bad > good else -1.0
-        inside = sorted((t for t in evals if sgn * (t - good) > 0 and sgn * (bad - t) > 0),
-                        key=lambda t: sgn * (t - good))
-        new_good, new_bad = good, bad
-        for t in inside:
-            if evals[t] > 0.0:
-                new_bad = t
-                break
-            new_good = t
-        if (new_good, new_bad) == (good, bad):
-            break
-        good, bad = new_good, new_bad
-    return good, bad
-
-
-@dataclass(frozen=True)
-class _March:
-    """Outcome of a 1-D scan: ``t`` verified good, ``bad`` the nearest bad point (or None)."""
-
-    t: float
-    bad: float | None
-    grid_bracket: tuple[float, float] | None
-
-
 def _march(value: Callable[[float], float], start: float, end: float, n_grid: int,
-           xtol: float) -> _March:
-    """Scan ``linspace(start, end, n_grid)`` (``start`` known good) for the first bad point."""
-    prev = start
+           xtol: float) -> Limit:
+    """Scan ``linspace(start, end, n_grid)`` (``start`` known good) for the first point with
+    ``value > 0`` and refine it by Brent's method (:func:`asymdesign.scan.scan_limit`).
+
+    ``t`` is verified good; ``bracket = (t, bad)`` with ``bad`` evaluated, or ``None`` when the
+    whole grid is good (then ``t = end``).
+    """
     if end == start:
-        return _March(start, None, None)
-    for t in np.linspace(start, end, n_grid)[1:]:
-        t = float(t)
-        if not value(t) <= 0.0:
-            s, u = _refine(value, prev, t, xtol)
-            return _March(s, u, (prev, t))
-        prev = t
-    return _March(float(end), None, None)
+        return Limit("exact", start, None, True)
+
+    def test(t: float) -> str:
+        return "" if value(t) <= 0.0 else "unstable"
+
+    return scan_limit(test, np.linspace(start, end, n_grid), xtol=xtol, method="exact",
+                      refine="brent", value=value, test_start=False, explain=False)
 
 
 def _fmt_bracket(br: tuple[float, float]) -> str:
@@ -219,7 +150,7 @@ def exact_max_scale(
     t0 = lo if start is None else float(start)
     if not lo <= t0 <= hi:
         raise ValueError(f"start = {t0} is outside [lo, hi] = [{lo}, {hi}]")
-    value = _margin(lambda t: make_system(float(t)), eps)
+    value = stability_margin(lambda t: make_system(float(t)), eps)
     v0 = value(t0)
     if not v0 <= 0.0:
         return ExactOptimum(
@@ -228,194 +159,20 @@ def exact_max_scale(
             f"(spectral abscissa {v0 - eps:.6g})")
     res = _march(value, t0, hi, n_grid, xtol)
     sa = value(res.t) - eps
-    if res.bad is None:
+    if res.bracket is None:
         return ExactOptimum(np.array([res.t]), res.t, METHOD_BRACKET, "optimal", sa, eps, None,
                             "stable up to hi (grid)")
     assert res.grid_bracket is not None
     msg = (f"first crossing of spectral abscissa = -eps on the {n_grid}-point grid from "
            f"{t0:g} in {_fmt_bracket(res.grid_bracket)}, refined by Brent (xtol {xtol:g}) to "
-           f"{_fmt_bracket((res.t, res.bad))}")
-    if not math.isfinite(value(res.bad)):
+           f"{_fmt_bracket(res.bracket)}")
+    if not math.isfinite(value(res.bracket[1])):
         msg += "; the system is invalid (ModelError) beyond"
     return ExactOptimum(np.array([res.t]), res.t, METHOD_BRACKET, "optimal", sa, eps,
-                        (res.t, res.bad), msg)
+                        res.bracket, msg)
 
 
-# ---------------------------------------------------------------------------------------------
-# problem data shared by the multi-variable searches
-# ---------------------------------------------------------------------------------------------
-@dataclass
-class _Problem:
-    """A design problem ``maximize f(x)`` s.t. linear constraints and exact stability."""
-
-    dim: int
-    start: np.ndarray
-    eps: float
-    value: Callable[[np.ndarray], float]      # spectral abscissa + eps (<= 0: stable)
-    objective: Callable[[np.ndarray], float]
-    lower: np.ndarray                          # user bounds, +-inf where absent
-    upper: np.ndarray
-    A: np.ndarray                              # (m, dim), possibly m = 0
-    b: np.ndarray
-    scale: np.ndarray                          # typical variable scales (> 0)
-    radius: float                              # artificial bound on |x_i - start_i|
-    linear: np.ndarray | None = None           # c for linear objectives
-    nonlinear: Callable[[np.ndarray], np.ndarray] | None = None  # g(x) <= 0 feasible
-
-    @property
-    def art_lower(self) -> np.ndarray:
-        return np.where(np.isfinite(self.lower), self.lower, self.start - self.radius)
-
-    @property
-    def art_upper(self) -> np.ndarray:
-        return np.where(np.isfinite(self.upper), self.upper, self.start + self.radius)
-
-    def feasible(self, x: np.ndarray) -> bool:
-        """Linear constraints to the relative rounding tolerance ``1e-12``; nonlinear
-        constraints ``g(x) <= 1e-12``."""
-        tol = 1e-12
-        if np.any(x < self.lower - tol * (1.0 + np.abs(self.lower))):
-            return False
-        if np.any(x > self.upper + tol * (1.0 + np.abs(self.upper))):
-            return False
-        if self.A.shape[0] and np.any(self.A @ x > self.b + tol * (1.0 + np.abs(self.b))):
-            return False
-        if self.nonlinear is not None:
-            g = self._g(x)
-            if g.size and not bool(np.all(g <= tol)):  # NaN counts as violated
-                return False
-        return True
-
-    def _g(self, x: np.ndarray) -> np.ndarray:
-        assert self.nonlinear is not None
-        try:
-            return np.atleast_1d(np.asarray(self.nonlinear(np.asarray(x, dtype=np.float64)),
-                                            dtype=np.float64)).ravel()
-        except (ModelError, ValueError, ArithmeticError):
-            return np.array([math.inf])
-
-    def verified(self, x: np.ndarray) -> bool:
-        return bool(np.all(np.isfinite(x))) and self.feasible(x) and self.value(x) <= 0.0
-
-    def theta_linear(self, x0: np.ndarray, d: np.ndarray, cap: float = 1.0) -> float:
-        """Largest ``theta`` in ``[0, cap]`` with ``x0 + theta d`` satisfying the linear
-        constraints (``x0`` feasible)."""
-        theta = cap
-        rows = [(self.A, self.b)] if self.A.shape[0] else []
-        eye = np.eye(self.dim)
-        rows += [(eye, self.upper), (-eye, -self.lower)]
-        for A, b in rows:
-            ad_ = A @ d
-            slack = b - A @ x0
-            with np.errstate(divide="ignore", invalid="ignore"):
-                lim = np.where(ad_ > 0, slack / ad_, np.inf)
-            lim = lim[np.isfinite(lim)]
-            if lim.size:
-                theta = min(theta, float(np.min(lim)))
-        return max(theta, 0.0)
-
-    def pull_back(self, x_c: np.ndarray, xtol: float = 1e-13) -> np.ndarray | None:
-        """The verified point nearest ``x_c`` on the segment from ``start`` toward ``x_c``.
-
-        Linear constraints are enforced exactly (largest feasible ``theta``); stability by the
-        steps :data:`_PULL_BACK_STEPS` from the candidate toward ``start`` and Brent's method
-        between the last unstable and the first stable step. ``None`` when only ``start`` is
-        verified (or the candidate is not finite).
-        """
-        x_c = np.asarray(x_c, dtype=np.float64)
-        if not np.all(np.isfinite(x_c)):
-            return None
-        d = x_c - self.start
-        if not np.any(d):
-            return None
-        th_max = self.theta_linear(self.start, d)
-        if th_max <= 0.0:
-            return None
-
-        def point(theta: float) -> np.ndarray:
-            return np.clip(self.start + theta * d, self.lower, self.upper)
-
-        def g(theta: float) -> float:
-            x = point(theta)
-            return self.value(x) if self.feasible(x) else math.inf
-
-        prev_bad = None
-        for delta in (0.0, *_PULL_BACK_STEPS):
-            theta = th_max * (1.0 - delta)
-            if theta <= 0.0:
-                break
-            if g(theta) <= 0.0:
-                if prev_bad is not None:
-                    theta, _ = _refine(g, theta, prev_bad, xtol)
-                return point(theta)
-            prev_bad = theta
-        return None
-
-    def push_out(self, x_v: np.ndarray, u: np.ndarray, xtol: float = 1e-13) -> np.ndarray:
-        """Move the verified ``x_v`` along ``x_v + theta u``, ``theta`` in ``[0, 1]`` (within the
-        linear constraints), to the crossing of ``spectral_abscissa = -eps``: recovers the safety
-        margin a solver leaves. Returns a verified point (``x_v`` when no step verifies)."""
-        if not np.any(u):
-            return x_v
-        th_cap = self.theta_linear(x_v, u)
-        if th_cap <= 0.0:
-            return x_v
-
-        def point(theta: float) -> np.ndarray:
-            return np.clip(x_v + theta * u, self.lower, self.upper)
-
-        def g(theta: float) -> float:
-            x = point(theta)
-            return self.value(x) if self.feasible(x) else math.inf
-
-        good = 0.0
-        for rel in (1e-10, 1e-8, 1e-6, 1e-4, 1e-2, 1.0):
-            theta = th_cap * rel
-            if g(theta) <= 0.0:
-                good = theta
-            else:
-                good, _ = _refine(g, good, theta, xtol)
-                break
-        x = point(good)
-        return x if good > 0.0 and self.verified(x) else x_v
-
-    def ascent_direction(self, x: np.ndarray, step: float = 1e-3) -> np.ndarray:
-        """``step`` (in scaled variables) along the linear objective, projected off the
-        constraints active at ``x``; zero for nonlinear objectives."""
-        if self.linear is None:
-            return np.zeros(self.dim)
-        s = self.scale
-        u = self.linear * s  # ascent in z = (x - start) / s
-        tol = 1e-9
-        with np.errstate(invalid="ignore"):
-            near_hi = x >= self.upper - tol * (1.0 + np.abs(self.upper))
-            near_lo = x <= self.lower + tol * (1.0 + np.abs(self.lower))
-        for _ in range(2):
-            at_hi = near_hi & (u > 0)
-            at_lo = near_lo & (u < 0)
-            u = np.where(at_hi | at_lo, 0.0, u)
-            if self.A.shape[0]:
-                act = self.A @ x >= self.b - tol * (1.0 + np.abs(self.b))
-                if np.any(act):
-                    As = self.A[act] * s
-                    u = u - As.T @ np.linalg.lstsq(As @ As.T, As @ u, rcond=None)[0]
-        nrm = float(np.max(np.abs(u)))
-        if nrm == 0.0 or float(self.linear @ (s * u)) <= 0.0:
-            return np.zeros(self.dim)
-        return s * (step * u / nrm)
-
-    def polish(self, x_v: np.ndarray) -> np.ndarray:
-        """:meth:`push_out` along the ray from ``start`` and along :meth:`ascent_direction`."""
-        best = x_v
-        for _ in range(2):
-            for u in (1e-3 * (best - self.start), self.ascent_direction(best)):
-                x = self.push_out(best, u)
-                if self.objective(x) > self.objective(best):
-                    best = x
-        return best
-
-
-def _random_starts(prob: _Problem, k: int, rng: np.random.Generator,
+def _random_starts(prob: ExactProblem, k: int, rng: np.random.Generator,
                    max_tries: int = 40) -> list[np.ndarray]:
     """Up to ``k`` random verified points: uniform in the (finite-ized) box around ``start``,
     shrinking toward ``start`` after repeated rejections."""
@@ -438,7 +195,7 @@ def _random_starts(prob: _Problem, k: int, rng: np.random.Generator,
     return out
 
 
-def _result(prob: _Problem, x: np.ndarray | None, method: str, status: str, message: str,
+def _result(prob: ExactProblem, x: np.ndarray | None, method: str, status: str, message: str,
             bracket: tuple[float, float] | None = None) -> ExactOptimum:
     if x is None:
         sa = prob.value(prob.start) - prob.eps
@@ -447,7 +204,7 @@ def _result(prob: _Problem, x: np.ndarray | None, method: str, status: str, mess
                         float(prob.value(x) - prob.eps), prob.eps, bracket, message)
 
 
-def _artificial_active(prob: _Problem, x: np.ndarray) -> np.ndarray:
+def _artificial_active(prob: ExactProblem, x: np.ndarray) -> np.ndarray:
     """Mask of the variables at their artificial bound ``|x_i - start_i| = radius``."""
     d = x - prob.start
     up = ~np.isfinite(prob.upper) & (d >= 0.99 * prob.radius)
@@ -455,7 +212,7 @@ def _artificial_active(prob: _Problem, x: np.ndarray) -> np.ndarray:
     return up | down
 
 
-def _finish(prob: _Problem, best: np.ndarray, improved: bool, converged: bool, method: str,
+def _finish(prob: ExactProblem, best: np.ndarray, improved: bool, converged: bool, method: str,
             notes: list[str]) -> ExactOptimum:
     """Unboundedness check and status of a multi-variable search."""
     f_best, f_start = prob.objective(best), prob.objective(prob.start)
@@ -571,7 +328,7 @@ def _lc_constraints(family: AffineFamily, start: np.ndarray, eps: float):
     return ca.Function("lc", [x], [g_norm]), len(keep)
 
 
-def _lc_search(prob: _Problem, family: AffineFamily, starts: list[np.ndarray]
+def _lc_search(prob: ExactProblem, family: AffineFamily, starts: list[np.ndarray]
                ) -> tuple[list[np.ndarray], bool, list[str]]:
     """IPOPT from each start; returns the pulled-back verified candidates."""
     import casadi as ca
@@ -596,7 +353,7 @@ def _lc_search(prob: _Problem, family: AffineFamily, starts: list[np.ndarray]
         ubg += list((prob.b - prob.A @ prob.start) / nrm)
         lbg += [-math.inf] * prob.A.shape[0]
     g = ca.vertcat(*g_parts) if g_parts else ca.SX(0, 1)
-    solver = ca.nlpsol("exact_lc", "ipopt", {"x": z, "f": f, "g": g}, dict(_IPOPT_OPTIONS))
+    solver = ca.nlpsol("exact_lc", "ipopt", {"x": z, "f": f, "g": g}, ipopt_options(_LC_IPOPT))
     lbz = (prob.art_lower - prob.start) / s
     ubz = (prob.art_upper - prob.start) / s
     cands, converged, notes = [], False, []
@@ -610,7 +367,7 @@ def _lc_search(prob: _Problem, family: AffineFamily, starts: list[np.ndarray]
             continue
         status = solver.stats().get("return_status", "?")
         statuses.append(status)
-        converged |= status in _IPOPT_OK
+        converged |= status in IPOPT_SUCCESS
         x_c = prob.start + s * np.array(sol["x"]).ravel()
         x_v = x_c if prob.verified(x_c) else prob.pull_back(x_c)
         if x_v is not None:
@@ -624,7 +381,7 @@ def _lc_search(prob: _Problem, family: AffineFamily, starts: list[np.ndarray]
 # ---------------------------------------------------------------------------------------------
 # derivative-free search on the spectral abscissa
 # ---------------------------------------------------------------------------------------------
-def _df_search(prob: _Problem, starts: list[np.ndarray], maxiter: int | None = None
+def _df_search(prob: ExactProblem, starts: list[np.ndarray], maxiter: int | None = None
                ) -> tuple[list[np.ndarray], bool, list[str]]:
     """COBYLA (``-(abscissa + eps) >= 0`` and linear constraints), Nelder–Mead with a penalty
     when COBYLA fails; candidates pulled back to verified points."""
@@ -657,11 +414,11 @@ def _df_search(prob: _Problem, starts: list[np.ndarray], maxiter: int | None = N
         An = As / nrm[:, None]
         cons.append({"type": "ineq", "fun": lambda z: rhs - An @ z})
     if prob.nonlinear is not None:
-        g_scale = np.maximum(np.abs(prob._g(prob.start)), 1e-8)
+        g_scale = np.maximum(np.abs(prob.constraint_values(prob.start)), 1e-8)
         g_scale[~np.isfinite(g_scale)] = 1.0
 
         def g_user(z: np.ndarray) -> np.ndarray:
-            g = prob._g(x_of(z))
+            g = prob.constraint_values(x_of(z))
             g = np.where(np.isfinite(g), g, 1e6)
             return -(g / g_scale) if g.shape == g_scale.shape else -g
 
@@ -674,7 +431,7 @@ def _df_search(prob: _Problem, starts: list[np.ndarray], maxiter: int | None = N
         if prob.A.shape[0]:
             viol += float(np.sum(np.maximum(prob.A @ x - prob.b, 0.0)))
         if prob.nonlinear is not None:
-            g = prob._g(x)
+            g = prob.constraint_values(x)
             viol += float(np.sum(np.where(np.isfinite(g), np.maximum(g, 0.0), 1e6)))
         return fobj(z) + 1e3 * viol
 
@@ -739,7 +496,7 @@ def _bounds_arrays(lower: Any, upper: Any, dim: int) -> tuple[np.ndarray, np.nda
     return lo, hi
 
 
-def _exact_1d(prob: _Problem, n_grid: int, xtol: float) -> ExactOptimum:
+def _exact_1d(prob: ExactProblem, n_grid: int, xtol: float) -> ExactOptimum:
     """One variable: bracket + Brent along ``x`` in the objective's ascent direction."""
     c = float(prob.linear[0])
     x0 = float(prob.start[0])
@@ -758,7 +515,7 @@ def _exact_1d(prob: _Problem, n_grid: int, xtol: float) -> ExactOptimum:
 
     if math.isfinite(end):
         res = _march(value, x0, end, n_grid, xtol)
-        if res.bad is None:
+        if res.bracket is None:
             return _result(prob, np.array([res.t]), METHOD_BRACKET, "optimal",
                            f"stable up to the bound x = {end:.15g} ({n_grid}-point grid)")
     else:
@@ -768,19 +525,19 @@ def _exact_1d(prob: _Problem, n_grid: int, xtol: float) -> ExactOptimum:
         while True:
             nxt = x0 + sgn * min(step, limit)
             res = _march(value, reach, nxt, n_grid, xtol)
-            if res.bad is not None or step >= limit:
+            if res.bracket is not None or step >= limit:
                 break
             reach, step = nxt, step * 10.0
-        if res.bad is None:
+        if res.bracket is None:
             return _result(prob, np.array([res.t]), METHOD_BRACKET, "unbounded", (
                 f"unbounded: exactly stable (abscissa <= -eps) on decade grids of {n_grid} "
                 f"points from {x0:g} to {res.t:.6g} (10x the bound {prob.radius:.3g}); "
                 f"objective {c * res.t:.6g}"))
-    assert res.grid_bracket is not None and res.bad is not None
+    assert res.grid_bracket is not None and res.bracket is not None
     msg = (f"first crossing of spectral abscissa = -eps on the grid in "
            f"{_fmt_bracket(res.grid_bracket)}, refined by Brent (xtol {xtol:g}) to "
-           f"{_fmt_bracket((res.t, res.bad))}")
-    return _result(prob, np.array([res.t]), METHOD_BRACKET, "optimal", msg, (res.t, res.bad))
+           f"{_fmt_bracket(res.bracket)}")
+    return _result(prob, np.array([res.t]), METHOD_BRACKET, "optimal", msg, res.bracket)
 
 
 def exact_optimum(
@@ -856,8 +613,8 @@ def exact_optimum(
     scale = _variable_scale(family, x0, lower, upper)
     if radius is None:
         radius = RADIUS_FACTOR * max(1.0, float(np.max(np.abs(x0))), float(np.max(scale)))
-    prob = _Problem(dim, x0, eps, _margin(family.at, eps), lambda x: float(c @ x), lower, upper,
-                    A, b, scale, float(radius), c)
+    prob = ExactProblem(dim, x0, eps, stability_margin(family.at, eps), lambda x: float(c @ x),
+                        lower, upper, A, b, scale, float(radius), c)
     name = {"bracket": METHOD_BRACKET, "lienard-chipart": METHOD_LIENARD_CHIPART,
             "derivative-free": METHOD_DERIVATIVE_FREE}
     chosen = method
@@ -966,9 +723,9 @@ def exact_optimum_nonlinear(
     def objective(x: np.ndarray) -> float:
         return float(objective_fn(np.asarray(x, dtype=np.float64)))
 
-    prob = _Problem(dim, x0, eps, _margin(lambda p: make_system(np.asarray(p, dtype=float)), eps),
-                    objective, lower, upper, np.zeros((0, dim)), np.zeros(0), scale,
-                    float(radius), None, constraints)
+    value = stability_margin(lambda p: make_system(np.asarray(p, dtype=float)), eps)
+    prob = ExactProblem(dim, x0, eps, value, objective, lower, upper, np.zeros((0, dim)),
+                        np.zeros(0), scale, float(radius), None, constraints)
     if not prob.feasible(x0):
         return _result(prob, None, METHOD_DERIVATIVE_FREE, "failed",
                        "start is outside the bounds or violates the constraints; no search done")

@@ -33,8 +33,6 @@ the only claim a result makes; IPOPT's word is recorded, never trusted.
 
 from __future__ import annotations
 
-import dataclasses
-import importlib
 import math
 import time
 from collections.abc import Callable, Mapping, Sequence
@@ -44,13 +42,23 @@ from typing import Any
 import numpy as np
 import sympy as sp
 
-from ..criteria import METHODS, Certificate, InputError, invariants
+from ..criteria import Certificate, invariants
 from ..errors import ModelError
 from ..symbolic.parametric import ParametricSystem, to_casadi_matrix
 from ..system import System
-from .family import AffineFamily, LinearConstraints
-from .result import DesignResult
-from .verify import back_off
+from .exact import exact_optimum_nonlinear
+from .finish import attach_exact, certified_toward, constrained
+from .forms import design_form, design_method
+from .ipopt_options import IPOPT_SUCCESS, casadi_module, ipopt_options
+from .parametrization import (
+    Parametrization,
+    casadi_expression,
+    design_box,
+    numeric_roots,
+    symbolic_parameters,
+    user_constraints,
+)
+from .result import DesignResult, ExactOptimum
 
 __all__ = [
     "DEFAULT_DELTA",
@@ -70,15 +78,9 @@ DEFAULT_DELTA = 3e-5
 #: A start counts as re-verified when a certified point lies within this relative step of its
 #: optimum on a back-off segment (:data:`asymdesign.design.verify.BACKOFF_STEPS`).
 VERIFY_STEP = 1e-2
-#: IPOPT return statuses that claim a (local) optimum.
-_SUCCESS = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
-_IPOPT_DEFAULTS: dict[str, Any] = {
-    "ipopt.print_level": 0,
-    "ipopt.sb": "yes",
-    "print_time": 0,
-    "ipopt.tol": 1e-10,
+#: IPOPT options of the criterion NLPs beyond the shared ones.
+_NLP_IPOPT: dict[str, Any] = {
     "ipopt.constr_viol_tol": 1e-10,
-    "ipopt.max_iter": 500,
     # keep iterates near the feasible set: the factor equations are only linearized per step
     "ipopt.mu_strategy": "adaptive",
     "ipopt.theta_max_fact": 0.1,
@@ -86,249 +88,34 @@ _IPOPT_DEFAULTS: dict[str, Any] = {
 _FEAS_TOL = 1e-9
 
 
-def _casadi():
-    import casadi as ca
-
-    return ca
-
-
-# ---------------------------------------------------------------------------------------------
-# the parametrization
-# ---------------------------------------------------------------------------------------------
-@dataclass(frozen=True)
-class Parametrization:
-    """``p -> (M(p), Kd(p), Kp(p))`` as a CasADi function, with its symbolic origin if any.
-
-    Attributes
-    ----------
-    function : casadi.Function
-        One vector input of length ``dim``, three ``n x n`` outputs.
-    dim, n : int
-    names : tuple of str
-    psys : ParametricSystem or None
-    input_error : callable or None
-        ``x -> InputError``, the rounding bound of the matrices :meth:`system` forms at ``x``
-        (:meth:`AffineFamily.input_error` for an affine family: ``K0 + sum_i x_i K_i`` can
-        cancel); charged to every certificate of the design. ``None``: no bound is known and
-        the evaluated float matrices are certified as they are.
-    """
-
-    function: Any
-    dim: int
-    n: int
-    names: tuple[str, ...]
-    psys: ParametricSystem | None = None
-    input_error: Callable[[np.ndarray], InputError] | None = None
-
-    @classmethod
-    def create(cls, param: Any) -> Parametrization:
-        """From a ``ParametricSystem`` (via ``to_casadi``), an ``AffineFamily`` or a
-        ``casadi.Function``."""
-        ca = _casadi()
-        if isinstance(param, Parametrization):
-            return param
-        if isinstance(param, AffineFamily):
-            return cls._from_family(param)
-        psys = param if isinstance(param, ParametricSystem) else None
-        F = param.to_casadi() if psys is not None else param
-        if not isinstance(F, ca.Function):
-            raise ModelError("the parametrization must be a ParametricSystem, an AffineFamily or a "
-                             "casadi.Function")
-        if F.n_in() != 1 or F.n_out() != 3:
-            raise ModelError(f"the casadi.Function must map one vector to (M, Kd, Kp); it has "
-                             f"{F.n_in()} input(s) and {F.n_out()} output(s)")
-        shapes = [F.size_out(i) for i in range(3)]
-        n = shapes[0][0]
-        if any(s != (n, n) for s in shapes):
-            raise ModelError(f"M, Kd, Kp must be square of one size (got shapes {shapes})")
-        dim = F.numel_in(0)
-        names = (tuple(p.name for p in psys.params) if psys is not None
-                 else tuple(f"p{i}" for i in range(dim)))
-        return cls(F, dim, n, names, psys)
-
-    @classmethod
-    def _from_family(cls, fam: AffineFamily) -> Parametrization:
-        ca = _casadi()
-        x = ca.SX.sym("x", fam.dim)
-        Kp = ca.SX(ca.DM(fam.K0))
-        for i, K in enumerate(fam.K):
-            Kp = Kp + x[i] * ca.DM(K)
-        F = ca.Function("family", [x], [ca.DM(fam.M), ca.DM(fam.Kd), Kp], ["p"], ["M", "Kd", "Kp"])
-        return cls(F, fam.dim, fam.n, tuple(fam.names), input_error=fam.input_error)
-
-    def error(self, x: Sequence[float]) -> InputError | None:
-        """:attr:`input_error` at ``x`` (``None`` when no bound is known)."""
-        return None if self.input_error is None else self.input_error(np.ravel(x))
-
-    def matrices(self, x: Sequence[float]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Numeric ``M, Kd, Kp`` at ``x``."""
-        out = self.function(np.asarray(x, dtype=np.float64))
-        return tuple(np.array(m.full(), dtype=np.float64) for m in out)  # type: ignore[return-value]
-
-    def system(self, x: Sequence[float]) -> System:
-        """The validated :class:`System` at ``x`` (``ModelError`` where ``M`` or ``Kd`` is not
-        positive definite)."""
-        M, Kd, Kp = self.matrices(x)
-        label = ", ".join(f"{nm}={v:g}" for nm, v in zip(self.names, np.ravel(x), strict=True))
-        return System(M, Kd, Kp, name=f"design({label})")
-
-
-def _symbolic(par: Parametrization):
-    """A symbol vector ``p`` (SX when the function expands, else MX) and ``M, Kd, Kp`` of it."""
-    ca = _casadi()
-    F = par.function
-    if not F.is_a("SXFunction"):
-        try:
-            F = F.expand()
-        except RuntimeError:
-            p = ca.MX.sym("p", par.dim)
-            return p, F(p)
-    p = ca.SX.sym("p", par.dim)
-    return p, F(p)
-
-
-# ---------------------------------------------------------------------------------------------
-# objectives and constraints
-# ---------------------------------------------------------------------------------------------
-def _expression(spec: Any, p: Any, par: Parametrization, symbol: Any, what: str) -> Any:
-    """A CasADi column expression of ``p`` from a user specification (see design_nonlinear)."""
-    ca = _casadi()
-    if isinstance(spec, ca.Function):
-        if spec.n_in() != 1 or spec.numel_in(0) != par.dim:
-            raise ModelError(f"{what}: the casadi.Function must take one vector of length "
-                             f"{par.dim}")
-        return ca.vec(spec(p))
-    if isinstance(spec, (ca.SX, ca.MX)):
-        if symbol is None:
-            raise ModelError(f"{what}: a CasADi expression needs its parameter symbol "
-                             "(pass symbol=...) or use a casadi.Function / callable")
-        return ca.vec(ca.Function("spec", [symbol], [spec])(p))
-    if isinstance(spec, str):
-        if spec not in par.names:
-            raise ModelError(f"{what}: unknown parameter {spec!r}; parameters: "
-                             f"{', '.join(par.names)}")
-        return p[par.names.index(spec)]
-    if isinstance(spec, sp.Basic):
-        return _sympy_expression(spec, p, par, what)
-    if callable(spec):
-        return ca.vec(spec(p))
-    vec = np.asarray(spec, dtype=np.float64).ravel()
-    if vec.shape != (par.dim,):
-        raise ModelError(f"{what}: a linear objective needs {par.dim} coefficient(s), got "
-                         f"{vec.size}")
-    return ca.dot(ca.DM(vec), p)
-
-
-def _sympy_expression(expr: sp.Basic, p: Any, par: Parametrization, what: str) -> Any:
-    ca = _casadi()
-    if par.psys is None:
-        raise ModelError(f"{what}: SymPy expressions need a ParametricSystem parametrization")
-    params = par.psys.params
-    extra = sp.Matrix([expr]).free_symbols - set(params)
-    if extra:
-        raise ModelError(f"{what}: undeclared symbol(s) {', '.join(sorted(map(str, extra)))}")
-    if isinstance(p, ca.MX):
-        raise ModelError(f"{what}: SymPy expressions need an SX parametrization")
-    mat = expr if isinstance(expr, sp.MatrixBase) else sp.Matrix([expr])
-    return ca.vec(to_casadi_matrix(_numeric_roots(sp.Matrix(mat)), params, p))
-
-
-def _numeric_roots(mat: sp.MatrixBase) -> sp.MatrixBase:
-    """Replace algebraic numbers (``CRootOf``) by 30-digit floats (lambdify cannot translate)."""
-    roots = set().union(*(e.atoms(sp.CRootOf) for e in mat))
-    if not roots:
-        return mat
-    return mat.xreplace({r: sp.Float(r.evalf(30), 30) for r in roots})
-
-
-def _user_constraints(constraints: Any, p: Any, par: Parametrization, symbol: Any) -> Any:
-    """``g(p)`` (all entries must be ``<= 0``) stacked into one column, or None."""
-    ca = _casadi()
-    if constraints is None:
-        return None
-    items = constraints if isinstance(constraints, (list, tuple)) else [constraints]
-    rows = []
-    for k, item in enumerate(items):
-        if isinstance(item, LinearConstraints):
-            item.check(par.dim)
-            if item.A is not None:
-                rows.append(ca.mtimes(ca.DM(np.atleast_2d(item.A)), p)
-                            - ca.DM(np.atleast_1d(item.b)))
-            continue
-        rows.append(_expression(item, p, par, symbol, f"constraint {k}"))
-    return ca.vertcat(*rows) if rows else None
-
-
-def _box(par: Parametrization, lb: Any, ub: Any, constraints: Any) -> tuple[np.ndarray, ...]:
-    def vec(v: Any, fill: float) -> np.ndarray:
-        if v is None:
-            return np.full(par.dim, fill)
-        out = np.atleast_1d(np.asarray(v, dtype=np.float64)).ravel()
-        if out.shape == (1,) and par.dim > 1:
-            out = np.full(par.dim, out[0])
-        if out.shape != (par.dim,):
-            raise ModelError(f"bounds need {par.dim} entries, got {out.size}")
-        return out
-
-    lo, hi = vec(lb, -np.inf), vec(ub, np.inf)
-    items = constraints if isinstance(constraints, (list, tuple)) else [constraints]
-    for item in items:
-        if isinstance(item, LinearConstraints):
-            if item.lower is not None:
-                lo = np.maximum(lo, item.lower)
-            if item.upper is not None:
-                hi = np.minimum(hi, item.upper)
-    if np.any(np.isnan(lo)) or np.any(np.isnan(hi)) or np.any(lo > hi):
-        raise ModelError("lower bounds exceed upper bounds (or are NaN): the box is empty")
-    return lo, hi
-
-
 # ---------------------------------------------------------------------------------------------
 # criterion blocks
 # ---------------------------------------------------------------------------------------------
 def _levels(method: str) -> tuple[str, ...]:
-    return ("a",) if method == "damping_weighted" else ("a", "b")
+    return design_form(method).nlp_levels
 
 
 def _blocks(method: str, M: Any, Kd: Any, Kp: Any, lv: Any, p: Any) -> list[Any]:
     """The matrices that must be positive definite (DESIGN.md 5, module docstring)."""
-    ca = _casadi()
-    Ks, Ka = 0.5 * (Kp + Kp.T), 0.5 * (Kp - Kp.T)
-    a = lv[0]
-    if method == "damping_weighted":
-        out = [Ks - a * M, ca.vertcat(ca.horzcat(Kd, Ka), ca.horzcat(Ka.T, a * Kd))]
-        if ca.depends_on(M, p):
-            out.append(M)
-        return out
-    b = lv[1]
-    return [Ks - a * M, Kd - b * M,
-            ca.vertcat(ca.horzcat(M, Ka), ca.horzcat(Ka.T, b * b * a * M))]
+    return design_form(method).nlp_blocks(M, Kd, Kp, lv, p)
 
 
 def _initial_levels(method: str, system: System | None) -> np.ndarray:
     """Levels between the bounds they certify when the start is certified, else inside them."""
     if system is None:
         return np.ones(len(_levels(method)))
-    inv = invariants(system)
-    alpha, beta = inv.alpha, inv.beta
-    if method == "damping_weighted":
-        g2 = inv.gamma_d ** 2
-        a = 0.5 * (g2 + alpha) if alpha > g2 else max(0.5 * (max(alpha, 0.0) + g2), 1e-6)
-        return np.array([a])
-    ratio = inv.gamma / (beta * math.sqrt(alpha)) if alpha > 0 else math.inf
-    t = 0.5 * (1.0 + ratio ** (2.0 / 3.0)) if ratio < 1 else 0.9
-    return np.array([max(t * alpha, 1e-6), max(t * beta, 1e-6)])
+    return design_form(method).initial_levels(invariants(system))
 
 
 def _tril(X: Any) -> Any:
-    ca = _casadi()
+    ca = casadi_module()
     m = X.shape[0]
     return ca.vertcat(*[X[i, j] for j in range(m) for i in range(j, m)])
 
 
 def _lower(v: Any, m: int) -> Any:
     """Lower-triangular ``L`` filled column-wise from ``v``."""
-    ca = _casadi()
+    ca = casadi_module()
     L = (ca.MX if isinstance(v, ca.MX) else ca.SX)(m, m)
     k = 0
     for j in range(m):
@@ -393,7 +180,7 @@ class _Setup:
 
 
 def _variables(p: Any, count: int, name: str) -> Any:
-    ca = _casadi()
+    ca = casadi_module()
     return (ca.MX if isinstance(p, ca.MX) else ca.SX).sym(name, count)
 
 
@@ -410,7 +197,7 @@ def _cholesky_parts(st: _Setup, center: bool, t: Any):
     The diagonal bounds are *variable* bounds, so IPOPT keeps every iterate's diagonal strictly
     above them (``delta`` in the main NLP, ``0`` for the shifted centering blocks).
     """
-    ca = _casadi()
+    ca = casadi_module()
     M, Kd, Kp = st.matrices
     nl = len(_levels(st.method))
     lv = _variables(st.p, nl, "lv")
@@ -439,7 +226,7 @@ def _cholesky_parts(st: _Setup, center: bool, t: Any):
 
 def _block_scales(st: _Setup, starts: np.ndarray) -> list[float]:
     """Magnitude of each criterion block over the start points (positive, finite)."""
-    ca = _casadi()
+    ca = casadi_module()
     M, Kd, Kp = st.matrices
     nl = len(_levels(st.method))
     lv = _variables(st.p, nl, "lv")
@@ -463,7 +250,7 @@ def _build(st: _Setup, center: bool) -> _NLP:
     smallest eigenvalue margin ``t`` of the scaled blocks, ``X/s - t I = L L^T``, whatever the
     formulation: for affine ``Kp`` and fixed ``M``, ``Kd`` the damping-weighted blocks are affine
     in ``(p, a)``, so the underlying problem is a concave maximization)."""
-    ca = _casadi()
+    ca = casadi_module()
     t = _variables(st.p, 1, "t") if center else None
     empty = _variables(st.p, 0, "none")
     blocks = center or st.formulation == "cholesky"
@@ -507,7 +294,7 @@ def _closed_form_conditions(st: _Setup, starts: np.ndarray
     """
     from ..symbolic.derive import derive
 
-    ca = _casadi()
+    ca = casadi_module()
     psys = st.par.psys
     assert psys is not None
     deriv = derive(psys, st.method, exact=False)
@@ -515,7 +302,7 @@ def _closed_form_conditions(st: _Setup, starts: np.ndarray
     if not conds:
         st.raw_conditions = ca.SX(0, 1)
         return st.raw_conditions, list(deriv.notes), []
-    expr = ca.vec(to_casadi_matrix(_numeric_roots(sp.Matrix(conds)), psys.params, st.p))
+    expr = ca.vec(to_casadi_matrix(numeric_roots(sp.Matrix(conds)), psys.params, st.p))
     fn = ca.Function("conditions", [st.p], [expr])
     values = np.array([np.ravel(fn(p0).full()) for p0 in starts])
     scales = [_magnitude(col[col > 0] if np.any(col > 0) else col) for col in values.T]
@@ -525,7 +312,7 @@ def _closed_form_conditions(st: _Setup, starts: np.ndarray
 
 def _rescale_conditions(st: _Setup, ref: np.ndarray) -> None:
     """Divide the conditions by their values at a certified point (all positive there)."""
-    ca = _casadi()
+    ca = casadi_module()
     values = np.ravel(ca.Function("c", [st.p], [st.raw_conditions])(ref).full())
     st.condition_scales = [_magnitude([v]) for v in values]
     st.conditions = st.raw_conditions / ca.DM(st.condition_scales)
@@ -536,10 +323,8 @@ def _closed_form_available(par: Parametrization, method: str) -> tuple[bool, str
         return False, "the closed form needs a ParametricSystem"
     if par.n > 3:
         return False, f"no closed form for n = {par.n} > 3"
-    if method == "shapiro" and par.n == 3 and not par.psys.constant_M_Kd:
-        return False, ("Theorem 1 with n = 3 and parametric M or Kd has no closed-form beta; "
-                       "use the Cholesky formulation or method='damping_weighted'")
-    return True, ""
+    why = design_form(method).closed_form_obstacle(par.n, par.psys)
+    return not why, why
 
 
 def _choose_formulation(par: Parametrization, method: str, formulation: str) -> str:
@@ -648,12 +433,10 @@ def _feasible(st: _Setup, x: np.ndarray) -> bool:
 def _checked_system(st: _Setup) -> Callable[[np.ndarray], System]:
     """``make_system`` for back_off: points violating the constraints are rejected."""
 
-    def make(x: np.ndarray) -> System:
-        if not _feasible(st, np.asarray(x, dtype=np.float64)):
-            raise ModelError("point violates the design constraints")
-        return st.par.system(x)
+    def feasible(x: np.ndarray) -> bool:
+        return _feasible(st, np.asarray(x, dtype=np.float64))
 
-    return make
+    return constrained(st.par.system, feasible, "the design constraints")
 
 
 def _certified(st: _Setup, x: np.ndarray) -> Certificate | None:
@@ -676,10 +459,7 @@ def _verify(st: _Setup, run: _Run, refs: list[np.ndarray]) -> None:
         return
     make = _checked_system(st)
     best: tuple[float, float, np.ndarray, Certificate] | None = None
-    for ref in refs:
-        cx, cert = back_off(make, run.x, ref, st.method, st.par.input_error)
-        if cx is None or cert is None:
-            continue
+    for ref, cx, cert in certified_toward(make, run.x, refs, st.method, st.par.input_error):
         length = float(np.linalg.norm(ref - run.x))
         step = float(np.linalg.norm(cx - run.x)) / length if length > 0 else 0.0
         key = (step <= VERIFY_STEP, _objective_value(st, cx))
@@ -693,7 +473,7 @@ def _run(st: _Setup, nlp: _NLP, p0: np.ndarray, origin: str = "start") -> _Run:
     run = _Run(start=p0, origin=origin)
     z, stats, run.time = _solve(nlp, p0)
     run.status = str(stats.get("return_status", "unknown"))
-    run.success = bool(stats.get("success", False)) and run.status in _SUCCESS
+    run.success = bool(stats.get("success", False)) and run.status in IPOPT_SUCCESS
     run.iterations = int(stats.get("iter_count", 0))
     x = z[:nlp.dim]
     if np.all(np.isfinite(x)):
@@ -764,8 +544,7 @@ def design_nonlinear(param: Any, objective: Any, lb: Any = None, ub: Any = None,
         ``status="optimal"`` with the best objective among starts whose optimum was re-verified
         by the core; ``extra["starts"]`` lists every start's IPOPT status and objective.
     """
-    if method not in METHODS:
-        raise ValueError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}")
+    design_method(method, best=False)
     if n_starts < 1:
         raise ValueError(f"n_starts must be at least 1 (got {n_starts})")
     if not delta > 0:
@@ -804,16 +583,16 @@ def _solve_all(st: _Setup, starts: np.ndarray
 
 def _setup(param, objective, lb, ub, method, formulation, constraints, start, n_starts, seed,
            delta, symbol, solver_options) -> tuple[_Setup, np.ndarray, list[str]]:
-    ca = _casadi()
+    ca = casadi_module()
     par = Parametrization.create(param)
     form = _choose_formulation(par, method, formulation)
-    lo, hi = _box(par, lb, ub, constraints)
-    p, mats = _symbolic(par)
-    obj = _expression(objective, p, par, symbol, "objective")
+    lo, hi = design_box(par, lb, ub, constraints)
+    p, mats = symbolic_parameters(par)
+    obj = casadi_expression(objective, p, par, symbol, "objective")
     if obj.numel() != 1:
         raise ModelError(f"the objective must be scalar (got {obj.numel()} entries)")
-    user = _user_constraints(constraints, p, par, symbol)
-    options = {**_IPOPT_DEFAULTS, **dict(solver_options or {})}
+    user = user_constraints(constraints, p, par, symbol)
+    options = ipopt_options(_NLP_IPOPT, dict(solver_options or {}))
     st = _Setup(par, method, form, p, tuple(mats), obj, user, lo, hi, delta, options)
     st.objective_fn = ca.Function("objective", [p], [obj])
     st.user_fn = None if user is None else ca.Function("g", [p], [user])
@@ -872,17 +651,9 @@ def _failure(runs: list[_Run], center_runs: list[_Run],
 
 
 def _attach_exact(result: DesignResult, st: _Setup) -> DesignResult:
-    """``asymdesign.design.exact.exact_optimum_nonlinear`` when that module provides it.
-
-    Contract: ``exact_optimum_nonlinear(make_system, objective, lb, ub, *, start, constraints)``
-    with ``make_system(x) -> System``, ``objective(x) -> float`` (maximized),
-    ``constraints(x) -> ndarray`` (feasible where ``<= 0``) or None, returning an ExactOptimum.
+    """The exact optimum (:func:`asymdesign.design.exact.exact_optimum_nonlinear`) from the
+    certified point, attached by the finish step (:func:`asymdesign.design.finish.attach_exact`).
     """
-    try:
-        fn = importlib.import_module(".exact", __package__).exact_optimum_nonlinear
-    except (ImportError, AttributeError):
-        msg = result.message + "; exact optimum not available (asymdesign.design.exact)"
-        return dataclasses.replace(result, message=msg)
 
     def objective(x: np.ndarray) -> float:
         return _objective_value(st, np.asarray(x, dtype=np.float64))
@@ -890,9 +661,12 @@ def _attach_exact(result: DesignResult, st: _Setup) -> DesignResult:
     def constraints(x: np.ndarray) -> np.ndarray:
         return np.ravel(st.user_fn(np.asarray(x, dtype=np.float64)).full())
 
-    opt = fn(st.par.system, objective, st.lb.copy(), st.ub.copy(), start=result.certified_x,
-             constraints=None if st.user_fn is None else constraints)
-    return dataclasses.replace(result, exact=opt)
+    def search() -> ExactOptimum:
+        return exact_optimum_nonlinear(
+            st.par.system, objective, st.lb.copy(), st.ub.copy(), start=result.certified_x,
+            constraints=None if st.user_fn is None else constraints)
+
+    return attach_exact(result, search)
 
 
 def max_parameter_nonlinear(psys: ParametricSystem, parameter: Any, bounds: Any, *,
