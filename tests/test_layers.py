@@ -23,25 +23,24 @@ import ast
 from dataclasses import dataclass
 from pathlib import Path
 
-import pytest
-
 #: The layers, lowest first. A module may import from its own layer and from lower ones. The key
 #: of a module is its first component under ``asymdesign`` (``asymdesign.symbolic.derive`` ->
-#: ``symbolic``); ``__init__`` is the top-level package ``asymdesign`` itself. Some keys name
-#: modules that issue 12 introduces or removes (``criteria/``, ``files/``, ``report/``,
-#: ``studies/``, ``cli/``, ``scan.py``, ``rational/``; ``io.py``, ``html.py``, ``study.py``
-#: today): both may be listed. A module missing from the table is a violation too.
+#: ``symbolic``); ``__init__`` is the top-level package ``asymdesign`` itself; a module listed
+#: by its dotted name (``symbolic.latex``) is placed by that entry. The facades that keep old
+#: import paths working (``study``, ``symbolic.latex``) re-export higher layers and sit at the
+#: top. A module missing from the table is a violation too.
 LAYERS: tuple[tuple[str, ...], ...] = (
-    ("errors", "scaling", "rigorous"),
-    ("system", "sparse", "files", "io"),
+    ("errors", "scaling", "rigorous", "doubledouble", "scan", "display", "version"),
+    ("system", "sparse", "spectrum", "files", "io"),
     ("criteria",),
-    ("exact", "batch", "scan", "_scan", "rational"),
+    ("exact", "batch", "rational"),
     ("symbolic", "plot", "examples"),
     ("sweep", "design"),
     ("grasp",),
     ("report", "html"),
-    ("studies", "study"),
-    ("cli", "__init__", "__main__"),
+    ("studies",),
+    # the command, the package and the facades that keep old import paths working
+    ("cli", "__init__", "__main__", "study", "symbolic.latex"),
 )
 
 PACKAGE = "asymdesign"
@@ -94,8 +93,11 @@ MODULES = src_modules()
 
 
 def layer_key(module: str) -> str:
-    """``asymdesign.symbolic.derive`` -> ``symbolic``; the package itself -> ``__init__``."""
+    """``asymdesign.symbolic.derive`` -> ``symbolic``; the package itself -> ``__init__``; a
+    module listed by its dotted name (a facade, ``symbolic.latex``) -> that name."""
     parts = module.split(".")
+    if len(parts) > 2 and ".".join(parts[1:3]) in LAYER_OF:
+        return ".".join(parts[1:3])
     return parts[1] if len(parts) > 1 else "__init__"
 
 
@@ -299,7 +301,9 @@ def test_checker_sees_every_kind_of_violation(tmp_path: Path) -> None:
 
 def test_upward_imports_are_seen() -> None:
     assert imports_upward("asymdesign.criteria", "asymdesign.html")
-    assert imports_upward("asymdesign.study", "asymdesign")  # the package itself is the top
+    assert imports_upward("asymdesign.studies.load", "asymdesign")  # the package is the top
+    assert imports_upward("asymdesign.symbolic.derive", "asymdesign.report.latex")
+    assert not imports_upward("asymdesign.symbolic.latex", "asymdesign.report.latex")  # facade
     assert imports_upward("asymdesign.rational.system", "asymdesign.symbolic.sets")
     assert not imports_upward("asymdesign.rational.system", "asymdesign.criteria")
     assert not imports_upward("asymdesign.symbolic", "asymdesign.rational")
@@ -319,14 +323,12 @@ def test_relative_imports_resolve() -> None:
 # ---------------------------------------------------------------------------------------------
 # the rules
 # ---------------------------------------------------------------------------------------------
-@pytest.mark.xfail(strict=False, reason="issue 12 in progress")
 def test_src_import_rules() -> None:
     violations = violations_in_src()
     print(report(violations))
     assert not violations, report(violations)
 
 
-@pytest.mark.xfail(strict=False, reason="issue 12 in progress")
 def test_tests_import_public_names_only() -> None:
     violations = violations_in_tests()
     print(report(violations))

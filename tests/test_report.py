@@ -112,7 +112,7 @@ def test_analysis_registry() -> None:
     assert study.run_study is studies.run_study
     assert study.StudyResult is studies.StudyResult
     with pytest.raises(ValueError, match="already registered"):
-        studies.register("certify")(lambda *args: None)
+        studies.register("certify", options=lambda ctx, psys: {})(lambda *args: None)
 
 
 def test_wedge_phi_limit_is_the_friction_or_geometric_limit() -> None:

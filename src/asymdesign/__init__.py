@@ -33,8 +33,7 @@ from .exact import (
 )
 from .sweep import SweepResult, sweep
 from .system import System
-
-__version__ = "0.1.0"
+from .version import __version__
 
 __all__ = [
     "METHODS",

@@ -6,7 +6,7 @@ import argparse
 import math
 from typing import Any
 
-from .. import __version__
+from ..version import __version__
 from .common import METHOD_CHOICES, PROG, WEDGE_N
 
 __all__ = ["add_study_parser", "build_parser"]

@@ -435,7 +435,7 @@ def study_report(study: Any, result: Any) -> str:
     -------
     str
     """
-    from .. import __version__
+    from ..version import __version__
 
     title = study.name or Path(study.source).stem or "study"
     lines = [f"# Study `{title}`", ""]

@@ -10,7 +10,7 @@
 * :mod:`asymdesign.studies.result` — :class:`AnalysisResult`, :class:`StudyResult`.
 
 The readable lines of each analysis come from :mod:`asymdesign.report.markdown`; the study file
-is parsed by :func:`asymdesign.study.load_study_file`.
+is parsed by :func:`asymdesign.studies.load.load_study_file`.
 """
 
 # isort: off

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
+from ..files.analyses import AnalysisContext, parse_certify_analysis
 from ..report.markdown import (
     CRITERIA_HEADER,
     certify_headline,
@@ -19,7 +20,14 @@ from .writer import Writer
 __all__ = ["run_certify"]
 
 
-@register("certify")
+def certify_options(ctx: AnalysisContext, psys: Any) -> dict[str, Any]:
+    """The options of a ``certify`` analysis, built when the study file loads."""
+    from ..criteria import DEFAULT_RTOL
+
+    return parse_certify_analysis(ctx, default_rtol=DEFAULT_RTOL)
+
+
+@register("certify", options=certify_options)
 def run_certify(study: Any, a: Any, w: Writer, quiet: bool) -> AnalysisResult:
     """Compare the certificates with the exact verdict at each point of ``at``."""
     from ..exact import compare, lyapunov_check

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
+from ..files.analyses import AnalysisContext, parse_derive_analysis
 from ..report.markdown import derive_headline, derive_summary
 from .registry import register
 from .result import AnalysisResult
@@ -12,7 +13,17 @@ from .writer import Writer
 __all__ = ["run_derive"]
 
 
-@register("derive")
+def derive_options(ctx: AnalysisContext, psys: Any) -> dict[str, Any]:
+    """The options of a ``derive`` analysis, built when the study file loads."""
+    from ..criteria import METHODS
+    from ..symbolic.study import derive_study
+
+    symbols = {n: p.symbol for n, p in ctx.params.items()}
+    section = parse_derive_analysis(ctx, symbols, methods=METHODS)
+    return {"study": derive_study(psys, section)}
+
+
+@register("derive", options=derive_options)
 def run_derive(study: Any, a: Any, w: Writer, quiet: bool) -> AnalysisResult:
     """Run the derivation study of the analysis; write the sets as CSV.
 

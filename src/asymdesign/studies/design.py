@@ -4,8 +4,9 @@ from __future__ import annotations
 
 from typing import Any
 
+from ..files.analyses import AnalysisContext, parse_design_analysis
 from ..report.markdown import design_headline, design_summary
-from .registry import register
+from .registry import register, substituted
 from .result import AnalysisResult
 from .writer import Writer
 
@@ -16,7 +17,17 @@ def _pad(x: Any, names: list[str]) -> list[Any]:
     return [None] * len(names) if x is None else [float(v) for v in x]
 
 
-@register("design")
+def design_options(ctx: AnalysisContext, psys: Any) -> dict[str, Any]:
+    """The options of a ``design`` analysis, built when the study file loads."""
+    from ..criteria import METHODS
+    from ..design.study import PROBLEMS, design_study
+
+    section, fixed = parse_design_analysis(ctx, problems=PROBLEMS, methods=METHODS)
+    study = design_study(substituted(psys, fixed), section, where=ctx.base)
+    return {"study": study, "fixed": {n: v[1] for n, v in fixed.items()}}
+
+
+@register("design", options=design_options)
 def run_design(study: Any, a: Any, w: Writer, quiet: bool) -> AnalysisResult:
     """Solve the design study of the analysis; write its optimum points as CSV."""
     from ..design.study import run_design_study

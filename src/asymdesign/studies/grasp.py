@@ -7,6 +7,7 @@ import os
 from typing import Any
 
 from ..errors import ModelError
+from ..files.analyses import AnalysisContext, parse_grasp_analysis
 from ..report.markdown import (
     CRITERIA_HEADER,
     criteria_rows,
@@ -29,7 +30,24 @@ _WEDGE_HEADER = ["phi_deg", "alpha", "beta", "gamma", "gamma_d", "ka_norm", "abs
                  "certified_damping_weighted"]
 
 
-@register("grasp")
+def grasp_options(ctx: AnalysisContext, psys: Any) -> dict[str, Any]:
+    """The options of a ``grasp`` analysis, built when the study file loads."""
+    from ..grasp.synthesis import KINDS
+    from ..grasp.wedge import DEFAULTS
+
+    o = parse_grasp_analysis(ctx, wedge_keys=[k for k in DEFAULTS if k != "law"], kinds=KINDS)
+    if "path" not in o:
+        return o
+    from ..grasp.study import load_grasp_study
+
+    try:
+        grasp = load_grasp_study(o["path"])
+    except ModelError as exc:
+        raise ctx.err("file", str(exc)) from None
+    return {"study": grasp, "file": o["file"], "preload": o["preload"]}
+
+
+@register("grasp", options=grasp_options)
 def run_grasp(study: Any, a: Any, w: Writer, quiet: bool) -> AnalysisResult:
     """Certify a grasp described in a file, or run the wedge study."""
     o = a.options

@@ -4,16 +4,24 @@ from __future__ import annotations
 
 from typing import Any
 
+from ..files.analyses import AnalysisContext, parse_loci_analysis
 from ..report.markdown import loci_headline, loci_summary, point_label
 from .common import chart
-from .registry import register
+from .registry import register, substituted
 from .result import AnalysisResult
 from .writer import Writer
 
 __all__ = ["run_loci"]
 
 
-@register("loci")
+def loci_options(ctx: AnalysisContext, psys: Any) -> dict[str, Any]:
+    """The options of a ``loci`` analysis, built when the study file loads."""
+    o = parse_loci_analysis(ctx)
+    return {"parameter": o["parameter"], "fixed": {n: v[1] for n, v in o["fixed"].items()},
+            "system": substituted(psys, o["fixed"]), "num": o["num"]}
+
+
+@register("loci", options=loci_options)
 def run_loci(study: Any, a: Any, w: Writer, quiet: bool) -> AnalysisResult:
     """Eigenvalues and spectral abscissa at ``num`` values of the parameter; the loci chart."""
     import numpy as np

@@ -89,7 +89,7 @@ class StudyResult:
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dictionary (``results.json``)."""
-        from .. import __version__
+        from ..version import __version__
 
         return {"name": self.name, "description": self.description, "file": self.source,
                 "asymdesign": __version__, "outdir": self.outdir,

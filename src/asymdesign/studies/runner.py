@@ -18,7 +18,7 @@ from .result import AnalysisResult, StudyResult
 from .writer import Writer
 
 if TYPE_CHECKING:
-    from ..study import Study
+    from .load import Study
 
 __all__ = ["run_study"]
 
@@ -52,7 +52,7 @@ def run_study(path_or_study: str | os.PathLike[str] | Study, outdir: str | os.Pa
         When the output directory or a file cannot be written.
     """
     t0 = time.perf_counter()
-    from ..study import Study, load_study_file
+    from .load import Study, load_study_file
 
     study = path_or_study if isinstance(path_or_study, Study) else load_study_file(path_or_study)
     out = Path(os.fspath(outdir))

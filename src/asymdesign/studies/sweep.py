@@ -10,6 +10,7 @@ from __future__ import annotations
 from typing import Any
 
 from ..errors import ModelError
+from ..files.analyses import AnalysisContext, parse_sweep_analysis
 from ..report.markdown import (
     point_label,
     sweep_headline,
@@ -18,7 +19,7 @@ from ..report.markdown import (
     sweep_two_parameter_summary,
 )
 from .common import chart
-from .registry import register
+from .registry import register, substituted
 from .result import AnalysisResult
 from .writer import Writer
 
@@ -27,7 +28,17 @@ __all__ = ["limit_rows", "run_sweep"]
 _LIMITS_HEADER = ["limit", "value", "bracket_lo", "bracket_hi", "tolerance", "note"]
 
 
-@register("sweep")
+def sweep_options(ctx: AnalysisContext, psys: Any) -> dict[str, Any]:
+    """The options of a ``sweep`` analysis, built when the study file loads."""
+    from ..batch import BATCH_METHODS
+
+    o = parse_sweep_analysis(ctx, methods=BATCH_METHODS)
+    return {"parameters": o["parameters"], "fixed": {n: v[1] for n, v in o["fixed"].items()},
+            "system": substituted(psys, o["fixed"]), "method": o["method"],
+            "exact": o["exact"], "refine": o["refine"], "xtol": o["xtol"]}
+
+
+@register("sweep", options=sweep_options)
 def run_sweep(study: Any, a: Any, w: Writer, quiet: bool) -> AnalysisResult:
     """Sweep the grid of the analysis' parameters; write the points, charts and limits."""
     import numpy as np
