@@ -10,6 +10,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..errors import ModelError
+from ..scan import scan_limit
 from ..system import System
 from .certificate import DEFAULT_RTOL, Certificate, certify
 from .invariants import InputError, invariants, one_norm_sparse
@@ -98,19 +99,21 @@ def decay_rate(system: System, method: str = "best", *, rtol: float = DEFAULT_RT
             return None
         return c if c.certified else None
 
-    good, good_cert, bad = 0.0, base, sigma_max
-    for s in np.linspace(0.0, sigma_max, n_grid + 1)[1:]:
-        c = cert_at(float(s)) if s < sigma_max else None
+    certified: dict[float, Certificate] = {}
+
+    def test(s: float) -> str:
+        c = cert_at(s) if s < sigma_max else None
         if c is None:
-            bad = float(s)
-            break
-        good, good_cert = float(s), c
-    while bad - good > xtol * max(bad, 1e-300):
-        mid = 0.5 * (good + bad)
-        c = cert_at(mid)
-        if c is None:
-            bad = mid
-        else:
-            good, good_cert = mid, c
+            return "not certified"
+        certified[s] = c
+        return ""
+
+    grid = np.linspace(0.0, sigma_max, max(n_grid, 1) + 1)  # n_grid = 0: bisect [0, sigma_max]
+    limit = scan_limit(test, grid, xtol=xtol, method=method,
+                       test_start=False, explain=False,
+                       converged=lambda g, b: not b - g > xtol * max(b, 1e-300))
+    good = float(limit.t)
+    bad = limit.bracket[1] if limit.bracket is not None else sigma_max
+    good_cert = certified.get(good, base)
     return DecayRate(good_cert.method if method == BEST else method, good, True, -good,
                      (good, bad), good_cert)
