@@ -273,7 +273,7 @@ def test_two_variables_match_dense_grid(method, two_dof_grid):
     """maximize t s.t. t + 2 detune <= 3, box: the optimum is where the exact boundary meets the
     linear constraint (neither at a box vertex nor on a grid point)."""
     fam = two_dof_family()
-    res = exact_optimum(fam, [1.0, 0.0], TWO_DOF_BOX, start=[0.5, 0.0], method=method)
+    res = exact_optimum(fam, [1.0, 0.0], TWO_DOF_BOX, start=[0.5, 0.0], algorithm=method)
     assert res.status == "optimal"
     assert res.method == {"lienard-chipart": METHOD_LIENARD_CHIPART,
                           "derivative-free": METHOD_DERIVATIVE_FREE}[method]
@@ -287,7 +287,7 @@ def test_two_variables_match_dense_grid(method, two_dof_grid):
 def test_auto_uses_lienard_chipart_for_small_n_and_agrees_with_cobyla():
     fam = two_dof_family()
     auto = exact_optimum(fam, [1.0, 0.0], TWO_DOF_BOX, start=[0.5, 0.0])
-    df = exact_optimum(fam, [1.0, 0.0], TWO_DOF_BOX, start=[0.5, 0.0], method="derivative-free")
+    df = exact_optimum(fam, [1.0, 0.0], TWO_DOF_BOX, start=[0.5, 0.0], algorithm="derivative-free")
     assert auto.method == METHOD_LIENARD_CHIPART
     assert auto.objective == pytest.approx(df.objective, rel=1e-7)
 
@@ -327,7 +327,7 @@ def test_three_variables_grasp():
     assert lc.method == METHOD_LIENARD_CHIPART and lc.status == "optimal"
     assert_verified(lc, fam, cons)
     assert lc.objective >= 3 * t_ray >= 3 * t_c
-    df = exact_optimum(fam, ones, cons, start=t_c * ones, method="derivative-free")
+    df = exact_optimum(fam, ones, cons, start=t_c * ones, algorithm="derivative-free")
     assert df.status == "optimal"
     assert_verified(df, fam, cons)
     assert lc.objective == pytest.approx(df.objective, rel=1e-6)
@@ -362,7 +362,7 @@ def test_multivariable_unbounded():
     fam = AffineFamily(np.eye(2), 0.5 * np.eye(2), np.eye(2), [np.eye(2), J2])
     cons = LinearConstraints.box([-0.5, -0.1], [np.inf, 0.1])
     for method in ("lienard-chipart", "derivative-free"):
-        res = exact_optimum(fam, [1.0, 0.0], cons, start=[0.0, 0.0], method=method,
+        res = exact_optimum(fam, [1.0, 0.0], cons, start=[0.0, 0.0], algorithm=method,
                             radius=1e4)
         assert res.status == "unbounded" and res.objective >= 1e4
         assert "unbounded" in res.message
@@ -378,10 +378,10 @@ def test_bad_starts_and_arguments():
     assert res.status != "optimal" and res.x is None
     zero = exact_optimum(fam, [0.0, 0.0], TWO_DOF_BOX, start=[0.5, 0.0])
     assert zero.status == "optimal" and np.array_equal(zero.x, [0.5, 0.0])
-    with pytest.raises(ValueError, match="method"):
-        exact_optimum(fam, [1.0, 0.0], None, start=[0.0, 0.0], method="simplex")
+    with pytest.raises(ValueError, match="unknown algorithm"):
+        exact_optimum(fam, [1.0, 0.0], None, start=[0.0, 0.0], algorithm="simplex")
     with pytest.raises(ValueError, match="bracket"):
-        exact_optimum(fam, [1.0, 0.0], None, start=[0.0, 0.0], method="bracket")
+        exact_optimum(fam, [1.0, 0.0], None, start=[0.0, 0.0], algorithm="bracket")
     with pytest.raises(ValueError, match="objective"):
         exact_optimum(fam, [1.0], None, start=[0.0, 0.0])
 

@@ -2,8 +2,8 @@
 
 * Every certificate a design returns covers the matrices the user builds: ``K0 + sum x_i K_i``
   and ``Kd0 + sum y_j D_j`` formed in floating point, with the rounding of that formation charged
-  as an :class:`asymdesign.InputError`. Checked in exact rational arithmetic on isotropic systems,
-  where the damping-weighted criterion is exact (certified iff exactly stable).
+  as an :class:`asymdesign.InputUncertainty`. Checked in exact rational arithmetic on isotropic
+  systems, where the damping-weighted criterion is exact (certified iff exactly stable).
 * A Rust panic of Clarabel (``pyo3_runtime.PanicException``, a ``BaseException``) becomes a
   ``"failed"`` design status instead of escaping every ``except Exception``.
 """
@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 import asymdesign as ad
-from asymdesign.criteria import InputError
+from asymdesign.criteria import InputUncertainty
 from asymdesign.design import (
     AffineFamily,
     LinearConstraints,
@@ -130,7 +130,7 @@ def test_min_damping_charges_the_formation_of_kd(method):
     assert_exactly_stable(kd, ONE, Fraction(ASYM))
     # the certificate is the one of the float matrix with the formation charged
     cz = np.asarray(res.certified_x)
-    err = InputError(Kd=formation_error(KD0 * I2, [DIR * I2], cz[:1]))
+    err = InputUncertainty(Kd=formation_error(KD0 * I2, [DIR * I2], cz[:1]))
     again = ad.certify(ad.System(I2, KD0 * I2 + cz[0] * (DIR * I2), I2 + ASYM * J), method,
                        input_error=err)
     assert again.certified
@@ -183,7 +183,7 @@ class _Spy:
     """Wraps ``certify`` and records the ``input_error`` of every call."""
 
     def __init__(self, monkeypatch) -> None:
-        self.calls: list[InputError | None] = []
+        self.calls: list[InputUncertainty | None] = []
         original = ad.criteria.certify
 
         def spy(system, method="best", *args, input_error=None, **kwargs):

@@ -165,8 +165,8 @@ def test_eigenvalues_are_congruence_invariant():
         assert_same_multiset(ad.eigenvalues(s), ad.eigenvalues(s.congruence(T)), 1e-9)
 
 
-def test_eigenvalues_unknown_method():
-    with pytest.raises(ValueError, match="unknown method"):
+def test_eigenvalues_unknown_algorithm():
+    with pytest.raises(ValueError, match="unknown algorithm"):
         ad.eigenvalues(two_dof(0.0), "qr")
     with pytest.raises(ValueError):
         ad.spectral_abscissa(two_dof(0.0), "companion")

@@ -23,7 +23,7 @@ import scipy.sparse as sp
 import sympy
 
 import asymdesign as ad
-from asymdesign.criteria import InputError, decay_rate, min_damping_scale
+from asymdesign.criteria import InputUncertainty, decay_rate, min_damping_scale
 from asymdesign.rational import ExactStability, hurwitz_exact
 
 METHODS = ("shapiro", "damping_weighted", "best")
@@ -289,7 +289,7 @@ def test_item3_subnormal_skew_certify_dense():
     M = I, Kd = 1e-190 I, Kp = 1e-270 I + u C3 — unstable."""
     system = ad.System(*_subnormal_c3())
     assert_reference_unstable(system)
-    certs = {m: certify_or_refuse(system, m, solver="dense") for m in METHODS}
+    certs = {m: certify_or_refuse(system, m, path="dense") for m in METHODS}
     assert not any_certified(certs), _cert_report(certs)
 
 
@@ -330,7 +330,7 @@ def test_item3_subnormal_skew_min_damping_scale():
 
 def test_item3_subnormal_skew_sparse_n600():
     """Issue 11, item 3 (sparse path): block-diagonal scipy.sparse system of 200 copies of the
-    subnormal 3x3 system (n = 600), certify(..., solver="sparse"). The spectrum of a
+    subnormal 3x3 system (n = 600), certify(..., path="sparse"). The spectrum of a
     block-diagonal system is the union of the blocks' spectra, so the 3x3 reference decides."""
     M, Kd, Kp = _subnormal_c3()
     assert_reference_unstable(ad.System(M, Kd, Kp))
@@ -340,7 +340,7 @@ def test_item3_subnormal_skew_sparse_n600():
 
     system = ad.System(blocks(M), blocks(Kd), blocks(Kp))
     assert system.n == 600 and system.is_sparse
-    certs = {m: certify_or_refuse(system, m, solver="sparse") for m in METHODS}
+    certs = {m: certify_or_refuse(system, m, path="sparse") for m in METHODS}
     assert not any_certified(certs), _cert_report(certs)
 
 
@@ -393,7 +393,7 @@ def test_item3_singular_stiffness_min_damping_scale():
 
 
 # ---------------------------------------------------------------------------------------------
-# item 4: InputError and a fooled condition estimate
+# item 4: InputUncertainty and a fooled condition estimate
 # ---------------------------------------------------------------------------------------------
 def _fooling_factor() -> np.ndarray:
     """Unit lower triangular L (n = 10) with a rank-one block of entries +-1000.
@@ -412,7 +412,7 @@ def _fooling_factor() -> np.ndarray:
 def test_item4_input_error_fooled_condition_estimate():
     """Issue 11, item 4: integer M = L L^T (n = 10, L defeats dtrcon), Kd = Ks = M, Ka = 0.
     ||M^{-1}||_1 = 8.0e6 but the library weighted the input error by ~40, so
-    certify(..., input_error=InputError(Ks=0.0025)) certified although a perturbation E with
+    certify(..., input_error=InputUncertainty(Ks=0.0025)) certified although a perturbation E with
     ||E||_1 <= 0.0025 (along the eigenvector of the smallest eigenvalue of M) makes Ks + E
     indefinite (alpha ~ -1.9e4) and the system unstable (abscissa ~ +138)."""
     from scipy.linalg import lapack
@@ -438,9 +438,9 @@ def test_item4_input_error_fooled_condition_estimate():
     assert_reference_unstable(perturbed)
     assert mp_abscissa(M, M, Kp) > 100.0
 
-    cert = certify_or_refuse(nominal, input_error=InputError(Ks=0.0025))
+    cert = certify_or_refuse(nominal, input_error=InputUncertainty(Ks=0.0025))
     assert cert is None or not cert.certified, (
-        f"certified with InputError(Ks=0.0025): {cert.verdict}, {cert.reason} (without input "
+        f"certified with InputUncertainty(Ks=0.0025): {cert.verdict}, {cert.reason} (without input "
         f"error: {plain and plain.verdict}); a perturbation "
         f"of 1-norm {float(norm1):.4g} is unstable (dtrcon cond estimate {1 / rcond:.4g}, true "
         f"{true_cond:.4g}; ||M^-1||_1 = {np.linalg.norm(np.linalg.inv(M), 1):.4g})")
@@ -535,7 +535,7 @@ def test_r2_sparse_barely_positive_definite_is_applicable():
     identity = sp.identity(n, format="csr")
     system = ad.System(identity, identity, Ks)
     for m in METHODS:
-        cert = ad.certify(system, m, solver="sparse")
+        cert = ad.certify(system, m, path="sparse")
         assert cert.verdict != "not applicable", (
             f"{m}: {cert.verdict} (alpha estimate {cert.alpha!r}, exact "
             f"{float(lam_min):.3g}): {cert.reason}")

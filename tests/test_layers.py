@@ -30,7 +30,8 @@ from pathlib import Path
 #: import paths working (``study``, ``symbolic.latex``) re-export higher layers and sit at the
 #: top. A module missing from the table is a violation too.
 LAYERS: tuple[tuple[str, ...], ...] = (
-    ("errors", "scaling", "rigorous", "doubledouble", "scan", "display", "version"),
+    ("errors", "scaling", "rigorous", "doubledouble", "scan", "display", "version",
+     "deprecation"),
     ("system", "sparse", "spectrum", "files", "io"),
     ("criteria",),
     ("exact", "batch", "rational"),

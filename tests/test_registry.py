@@ -149,3 +149,23 @@ def test_toy_reaches_the_study_report(toy, tmp_path) -> None:
     results = (tmp_path / "out" / "results.json").read_text(encoding="utf-8")
     assert "toy_double" in results
     assert result.analyses
+
+
+def test_input_error_is_a_deprecated_name_of_input_uncertainty() -> None:
+    with pytest.warns(DeprecationWarning, match="InputUncertainty"):
+        from asymdesign.criteria import InputError
+    assert InputError is criteria.InputUncertainty
+    with pytest.raises(AttributeError):
+        criteria.NoSuchName  # noqa: B018
+
+
+def test_renamed_keywords_still_work_with_a_warning() -> None:
+    """``method=`` means the criterion; algorithms are ``algorithm=``, linear-algebra paths
+    ``path=``. The former keywords keep working for one release."""
+    s = examples.two_dof(0.2)
+    with pytest.warns(DeprecationWarning, match="use algorithm="):
+        assert ad.spectral_abscissa(s, method="whitened") == ad.spectral_abscissa(s, "whitened")
+    with pytest.warns(DeprecationWarning, match="use algorithm="):
+        assert ad.exact.is_stable(s, method="pencil") == ad.exact.is_stable(s)
+    with pytest.warns(DeprecationWarning, match="use path="):
+        assert ad.invariants(s, solver="dense") == ad.invariants(s, path="dense")

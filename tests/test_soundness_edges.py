@@ -57,7 +57,7 @@ import pytest
 import scipy.sparse as sp
 
 import asymdesign as ad
-from asymdesign.criteria import InputError, decay_rate
+from asymdesign.criteria import InputUncertainty, decay_rate
 from asymdesign.design import AffineFamily, certify_polytope
 from asymdesign.rational import hurwitz_exact
 from asymdesign.rigorous import lambda_min_lower_bound, lambda_min_lower_bound_2x2
@@ -764,7 +764,7 @@ def dense_trial(seed: int, t: Tally, policy: str = "exact", skip_known: bool = T
     except Exception as exc:
         t.exception(f"System({case.label})", exc, known)
         return
-    methods = _methods_certifying(system, t, case.label, known, solver="dense")
+    methods = _methods_certifying(system, t, case.label, known, path="dense")
     judge(t, case, methods, "certify", policy, known)
 
 
@@ -1077,7 +1077,7 @@ def _adversarial_perturbations(M: np.ndarray, Kd: np.ndarray, Kp: np.ndarray, e:
 
 
 def input_error_trial(seed: int, t: Tally, bisect: bool = True) -> None:
-    """``certify(..., input_error=InputError(...))`` on a tight system (ill-conditioned ``M``
+    """``certify(..., input_error=InputUncertainty(...))`` on a tight system (ill-conditioned ``M``
     through a dense congruence, or diagonal scalings): at the largest certified error
     (bisected; without ``bisect``, one random error level), adversarial perturbations inside
     the ball (0.999 of each bound, four sign patterns) must leave the system exactly
@@ -1098,7 +1098,7 @@ def input_error_trial(seed: int, t: Tally, bisect: bool = True) -> None:
     mix[int(rng.integers(0, 4))] = True
 
     def error(e):
-        return InputError(*(e if on else 0.0 for on in mix))
+        return InputUncertainty(*(e if on else 0.0 for on in mix))
 
     scale = float(np.abs(case.Kp).max() + np.abs(case.Kd).max())
     lo = 0.0
@@ -1134,7 +1134,7 @@ def input_error_trial(seed: int, t: Tally, bisect: bool = True) -> None:
         Kd2 = case.Kd + (Ed if mix[1] else 0) + (sg * Ea if mix[3] else 0)
         t.exact_judged += 1
         if not exact_stable(case.M, Kd2, Kp2):
-            t.false_certificate(f"certified with InputError e={lo!r} {mix.tolist()}, but a "
+            t.false_certificate(f"certified with InputUncertainty e={lo!r} {mix.tolist()}, but a "
                                 f"perturbation inside the ball is unstable: {case.label}")
             return
 
@@ -1168,7 +1168,7 @@ def _sparse_block_case(rng: np.random.Generator):
 
 
 def sparse_trial(seed: int, t: Tally) -> None:
-    """The sparse path (``solver="sparse"``, n >= 500) on a permuted block-diagonal system of
+    """The sparse path (``path="sparse"``, n >= 500) on a permuted block-diagonal system of
     tight blocks with extreme per-block scalings: certified only if every block is exactly
     stable."""
     rng = np.random.default_rng([5150, seed])
@@ -1179,7 +1179,7 @@ def sparse_trial(seed: int, t: Tally) -> None:
     methods: list[str] = []
     try:
         system = ad.System(M, Kd, Kp)
-        methods = _methods_certifying(system, t, case.label, False, solver="sparse")
+        methods = _methods_certifying(system, t, case.label, False, path="sparse")
     except ad.ModelError:
         t.model_errors += 1
     except Exception as exc:
@@ -1498,7 +1498,7 @@ def test_fixed_dense_zero_division_on_widely_scaled_figures():
     errors = []
     for n in (1, 2, 3):
         system = ad.System(np.eye(n), 1e-300 * np.eye(n), 1e300 * np.eye(n))
-        for fn in (lambda s: ad.certify(s, solver="dense"), ad.criteria.min_damping_scale,
+        for fn in (lambda s: ad.certify(s, path="dense"), ad.criteria.min_damping_scale,
                    decay_rate):
             try:
                 fn(system)
@@ -1514,7 +1514,7 @@ def test_fixed_decay_rate_input_error_overflow():
     """Found by this suite on the reviewed tree; fixed in the working tree during the
     review (kept as a regression test). Was:
     M = 1e200, Kd = 1e282, Kp = 1e200 (n = 1, stable, certified): decay_rate tries shifts up
-    to beta/2 = 5e81, s^2 |M| = 2.5e363 overflows, InputError(Ks=inf) raises ValueError."""
+    to beta/2 = 5e81, s^2 |M| = 2.5e363 overflows, InputUncertainty(Ks=inf) raises ValueError."""
     system = ad.System([[1e200]], [[1e282]], [[1e200]])
     assert ad.certify(system).certified
     try:
@@ -1526,7 +1526,7 @@ def test_fixed_decay_rate_input_error_overflow():
 def test_fixed_sparse_small_extreme_entries_raise():
     """Found by this suite on the reviewed tree; fixed in the working tree during the
     review (kept as a regression test). Was:
-    solver="sparse" on two small valid systems with extreme entries:
+    path="sparse" on two small valid systems with extreme entries:
     (a) M = diag(5e-324, 8.5e215), Kd = [[1e300, -3.1e-219], [-3.1e-219, 1.3e191]],
     Kp = diag(2.6e-223, 5.9e33): ValueError "array must not contain infs or NaNs";
     (b) a 3x3 case: LinAlgError "The algorithm failed to converge"."""
@@ -1548,7 +1548,7 @@ def test_fixed_sparse_small_extreme_entries_raise():
         system = ad.System(sp.csr_matrix(M), sp.csr_matrix(Kd), sp.csr_matrix(Kp))
         for m in ("shapiro", "damping_weighted"):
             try:
-                ad.certify(system, m, solver="sparse")
+                ad.certify(system, m, path="sparse")
             except ad.ModelError:
                 pass
             except Exception as exc:

@@ -9,7 +9,7 @@ import pytest
 import scipy.sparse as sp
 
 import asymdesign as ad
-from asymdesign.criteria import InputError, invariants, use_sparse_path
+from asymdesign.criteria import InputUncertainty, invariants, use_sparse_path
 from asymdesign.exact import rightmost_eigenvalues
 from asymdesign.examples import friction_chain
 from asymdesign.sparse import verify_positive_definite
@@ -45,7 +45,7 @@ def random_sparse_system(seed: int, n: int, skew_factor: float,
     Ks = banded_spd(rng, n, 2, log_cond)
     S = banded_skew(rng, n, 2)
     unit = ad.System(M, Kd, Ks + S)
-    t = skew_factor * ad.certify(unit, "damping_weighted", solver="dense").admissible_scale
+    t = skew_factor * ad.certify(unit, "damping_weighted", path="dense").admissible_scale
     return ad.System(M, Kd, Ks + t * S)
 
 
@@ -99,8 +99,8 @@ def test_non_positive_diagonal_and_random_indefinite_are_refused():
 @pytest.mark.parametrize("n", [12, 90])
 def test_sparse_and_dense_figures_agree(seed, n):
     system = random_sparse_system(seed, n, 0.7)
-    s = invariants(system, solver="sparse")
-    d = invariants(system, solver="dense")
+    s = invariants(system, path="sparse")
+    d = invariants(system, path="dense")
     for key in ("alpha", "beta", "gamma", "gamma_d"):
         a, b = getattr(s, key), getattr(d, key)
         # both carry error bounds and agree within them (checked with 40-digit arithmetic on
@@ -108,7 +108,7 @@ def test_sparse_and_dense_figures_agree(seed, n):
         # inside its own estimate; diagonal scaling makes the sparse proof sharper there)
         assert abs(a - b) <= getattr(s, f"err_{key}") + getattr(d, f"err_{key}"), key
         assert a == pytest.approx(b, rel=1e-3), key
-    cs, cd = ad.certify(system, solver="sparse"), ad.certify(system, solver="dense")
+    cs, cd = ad.certify(system, path="sparse"), ad.certify(system, path="dense")
     assert cs.verdict == cd.verdict == "certified"
     assert cs.ratio == pytest.approx(cd.ratio, rel=1e-3)
     assert abs(cs.ratio - cd.ratio) <= (cs.tolerance + cd.tolerance) * cd.ratio
@@ -116,7 +116,7 @@ def test_sparse_and_dense_figures_agree(seed, n):
 
 def test_chain_sparse_equals_dense():
     system = friction_chain(300)
-    cs, cd = ad.certify(system, solver="sparse"), ad.certify(system, solver="dense")
+    cs, cd = ad.certify(system, path="sparse"), ad.certify(system, path="dense")
     assert cs.verdict == cd.verdict == "certified"
     for key in ("alpha", "beta", "gamma", "gamma_d", "ratio"):
         assert getattr(cs, key) == pytest.approx(getattr(cd, key), rel=1e-8), key
@@ -129,14 +129,16 @@ def test_auto_solver_selection():
     assert not use_sparse_path(friction_chain(20))  # small
     assert not use_sparse_path(friction_chain(300, sparse=False))  # dense input stays dense
     assert use_sparse_path(friction_chain(20, sparse=False), "sparse")
-    with pytest.raises(ValueError, match="unknown solver"):
-        ad.certify(big, solver="magic")
+    with pytest.raises(ValueError, match="unknown path"):
+        ad.certify(big, path="magic")
+    with pytest.warns(DeprecationWarning, match="use path="):  # the former keyword
+        assert ad.certify(big, solver="dense") == ad.certify(big, path="dense")
 
 
 def test_dense_input_on_the_sparse_path():
     dense = friction_chain(40, sparse=False)
-    assert ad.certify(dense, solver="sparse").ratio == pytest.approx(
-        ad.certify(dense, solver="dense").ratio, rel=1e-8)
+    assert ad.certify(dense, path="sparse").ratio == pytest.approx(
+        ad.certify(dense, path="dense").ratio, rel=1e-8)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -148,10 +150,10 @@ def test_sparse_certificate_is_sound(seed):
     n = int(rng.choice([8, 30, 80, 120]))
     factor = float(rng.uniform(0.5, 3.0))
     system = random_sparse_system(seed, n, factor, log_cond=float(rng.uniform(0.0, 5.0)))
-    cert = ad.certify(system, solver="sparse")
+    cert = ad.certify(system, path="sparse")
     if cert.certified:
         assert ad.spectral_abscissa(system.dense()) < 0.0
-    dense = ad.certify(system, solver="dense")
+    dense = ad.certify(system, path="dense")
     if dense.ratio > 1.0 + 1e-9:  # the criterion fails: the sparse path must not pass it
         assert not cert.certified
 
@@ -169,9 +171,9 @@ def test_near_the_boundary_is_never_certified(seed, method, offset):
     Kd, Ks = (sp.csr_matrix(0.5 * (X + X.T)) for X in (Kd, Ks))
     S = banded_skew(rng, n, 2)
     unit = ad.System(M, Kd, Ks + S)
-    assert ad.certify(unit, method, solver="dense").tolerance < 1e-8
-    t = ad.certify(unit, method, solver="dense").admissible_scale * (1.0 + offset)
-    cert = ad.certify(ad.System(M, Kd, Ks + t * S), method, solver="sparse")
+    assert ad.certify(unit, method, path="dense").tolerance < 1e-8
+    t = ad.certify(unit, method, path="dense").admissible_scale * (1.0 + offset)
+    cert = ad.certify(ad.System(M, Kd, Ks + t * S), method, path="sparse")
     assert not cert.certified
     assert cert.inconclusive or offset > 1e-12
 
@@ -213,14 +215,14 @@ def test_proved_levels_hold_in_40_digit_arithmetic(seed):
 
 def test_slightly_inside_is_certified_on_the_sparse_path():
     system = random_sparse_system(5, 90, 1.0 - 1e-5)
-    assert ad.certify(system, "damping_weighted", solver="sparse").certified
+    assert ad.certify(system, "damping_weighted", path="sparse").certified
 
 
 def test_input_error_widens_the_band():
     system = random_sparse_system(3, 90, 0.9)
-    assert ad.certify(system, solver="sparse").certified
-    huge = InputError(Ks=1e6, Kd=1e6, Ka=1e6)
-    cert = ad.certify(system, solver="sparse", input_error=huge)
+    assert ad.certify(system, path="sparse").certified
+    huge = InputUncertainty(Ks=1e6, Kd=1e6, Ka=1e6)
+    cert = ad.certify(system, path="sparse", input_error=huge)
     assert not cert.certified and cert.inconclusive
 
 
@@ -232,14 +234,14 @@ def test_indefinite_ks_is_not_applicable_on_the_sparse_path():
     lam = np.linalg.eigvalsh(Ks.toarray())
     Ks = Ks - sp.identity(n) * float(np.median(lam))
     system = ad.System(M, Kd, Ks + banded_skew(rng, n, 1))
-    cert = ad.certify(system, solver="sparse")
+    cert = ad.certify(system, path="sparse")
     assert not cert.applicable and not cert.certified
-    assert cert.alpha < 0 and ad.certify(system, solver="dense").alpha < 0
+    assert cert.alpha < 0 and ad.certify(system, path="dense").alpha < 0
 
 
 def test_symmetric_stiffness_has_zero_gamma():
     system = friction_chain(200, mu=0.0)
-    cert = ad.certify(system, solver="sparse")
+    cert = ad.certify(system, path="sparse")
     assert cert.gamma == 0.0 and cert.gamma_d == 0.0 and cert.certified
 
 
@@ -302,7 +304,7 @@ def test_underflowing_skew_part_is_not_treated_as_zero():
     I2 = sp.identity(2, format="csr")
     system = ad.System(I2, 1e-170 * I2, sp.csr_matrix([[1.0, 1.5e-170], [-1.5e-170, 1.0]]))
     for method in ("shapiro", "damping_weighted", "best"):
-        assert not ad.certify(system, method, solver="sparse").certified, method
+        assert not ad.certify(system, method, path="sparse").certified, method
 
 
 def test_mass_matrix_definiteness_is_proved_on_the_sparse_path():
@@ -314,7 +316,7 @@ def test_mass_matrix_definiteness_is_proved_on_the_sparse_path():
     n = 70
     M = sp.block_diag([sp.csr_matrix(Mb), sp.identity(n - 3)], format="csr")
     I = sp.identity(n, format="csr")
-    cert = ad.certify(ad.System(M, I, I), solver="sparse")
+    cert = ad.certify(ad.System(M, I, I), path="sparse")
     assert not cert.certified
     assert not verify_positive_definite(sp.csr_matrix(Mb)).proved
 
@@ -324,7 +326,7 @@ def test_huge_entries_do_not_overflow_into_a_certificate():
     Kp = sp.csr_matrix([[0.85e308, 2e144], [-2e144, 0.85e308]])  # true ratio 1.53
     system = ad.System(0.5 * I2, 1e-10 * I2, Kp)
     for method in ("shapiro", "damping_weighted"):
-        assert not ad.certify(system, method, solver="sparse").certified
+        assert not ad.certify(system, method, path="sparse").certified
 
 
 def test_subnormal_schur_complement_is_not_proved():

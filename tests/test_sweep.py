@@ -42,7 +42,7 @@ def three_dof() -> ParametricSystem:
 
 
 def assert_matches_per_point(res: ad.SweepResult, system_at) -> None:
-    """Every point against ``certify`` and ``spectral_abscissa(method="whitened")``."""
+    """Every point against ``certify`` and ``spectral_abscissa(algorithm="whitened")``."""
     for idx in np.ndindex(*res.shape):
         point = {nm: float(ax[i]) for nm, ax, i in zip(res.parameters, res.axes, idx,
                                                           strict=True)}
@@ -62,7 +62,7 @@ def assert_matches_per_point(res: ad.SweepResult, system_at) -> None:
             assert math.isclose(getattr(res, k)[idx], getattr(inv, k), rel_tol=1e-9,
                                 abs_tol=1e-12)
         if res.abscissa is not None:
-            ref = ad.spectral_abscissa(system, method="whitened")
+            ref = ad.spectral_abscissa(system, algorithm="whitened")
             assert abs(res.abscissa[idx] - ref) <= 1e-9 * max(1.0, abs(ref)), point
 
 

@@ -71,7 +71,7 @@ from .criteria import (
     VERDICTS,
     Certificate,
     CriterionNames,
-    InputError,
+    InputUncertainty,
     Invariants,
     best_of,
     certificate_from_invariants,
@@ -284,7 +284,7 @@ def certify_batch(M: Any, Kd: Any, Kp: Any, method: str = "best", *,
     input_error : mapping, optional
         ``{"Ks": ..., "Kd": ..., "Ka": ...}``: per-item (shape ``(N,)`` or scalar) bounds on the
         spectral norms of the errors of those matrices, in the system's units (the fields of
-        :class:`~asymdesign.criteria.InputError`), e.g. the rounding of matrices formed from
+        :class:`~asymdesign.criteria.InputUncertainty`), e.g. the rounding of matrices formed from
         other data; charged as by :func:`asymdesign.certify`.
 
     Returns
@@ -302,7 +302,8 @@ def certify_batch(M: Any, Kd: Any, Kp: Any, method: str = "best", *,
     Formulas: DESIGN.md 2.1 (``gamma < beta sqrt(alpha)``), 2.2 (``gamma_d < sqrt(alpha)``) and
     4 (closed forms); algorithms and the error model are described in the module docstring. The
     figures certify the matrices as given in float64 unless ``input_error`` gives per-item
-    bounds on the errors of ``Ks``, ``Kd``, ``Ka`` (as :class:`~asymdesign.criteria.InputError`).
+    bounds on the errors of ``Ks``, ``Kd``, ``Ka`` (as
+    :class:`~asymdesign.criteria.InputUncertainty`).
     """
     if method not in BATCH_METHODS:
         raise ModelError(f"method: unknown method {method!r}; choose one of "
@@ -322,7 +323,7 @@ def evaluate(M: Any, Kd: Any, Kp: Any, *, rtol: float = DEFAULT_RTOL, invalid: s
 
     The abscissa is the largest real part of the eigenvalues of the mass-whitened first-order
     matrix ``[[0, I], [-Kp~, -Kd~]]`` (``np.linalg.eigvals`` on the stack), i.e.
-    ``exact.spectral_abscissa(system, method="whitened")``; NaN for invalid items. ``size``
+    ``exact.spectral_abscissa(system, algorithm="whitened")``; NaN for invalid items. ``size``
     forces ``N`` (every stack must then hold 1 or ``size`` matrices).
     """
     if invalid not in ("raise", "mark"):
@@ -502,9 +503,9 @@ def _per_system(fig: dict[str, np.ndarray], entered: dict[str, np.ndarray], i: i
     """Item ``i``'s figures by the per-system path (infinite figures if out of range)."""
     e = None
     if input_error is not None:
-        e = InputError(**{key: float(v[i]) for key, v in input_error.items()})
+        e = InputUncertainty(**{key: float(v[i]) for key, v in input_error.items()})
     try:
-        inv = invariants(_item(entered, i), e, solver="dense")
+        inv = invariants(_item(entered, i), e, path="dense")
     except ModelError:
         for key in _FIGURES[:8]:
             fig[key][i] = np.inf

@@ -22,6 +22,7 @@ import numpy as np
 import scipy.linalg as la
 
 from .criteria import DEFAULT_RTOL, METHODS, Certificate, best_of, certificates, certify
+from .deprecation import renamed_keyword
 from .scan import CriterionLimit, scan_limit
 from .sparse import SparseSpectrumEstimate
 from .sparse import rightmost_eigenvalues as sparse_rightmost_eigenvalues
@@ -70,9 +71,11 @@ def rightmost_eigenvalues(system: System, *, k: int = 6, shifts: Any = None,
                                         num_shifts=num_shifts, tol=tol)
 
 
-def is_stable(system: System, method: str = "pencil") -> bool:
-    """Exact asymptotic stability: ``spectral_abscissa(system) < 0`` (in floating point)."""
-    return spectral_abscissa(system, method) < 0.0
+def is_stable(system: System, algorithm: str = "pencil", *, method: str | None = None) -> bool:
+    """Exact asymptotic stability: ``spectral_abscissa(system) < 0`` (in floating point);
+    ``method=`` is the deprecated former name of ``algorithm``."""
+    algorithm = renamed_keyword("is_stable", "method", "algorithm", method, algorithm)
+    return spectral_abscissa(system, algorithm) < 0.0
 
 
 @dataclass(frozen=True)

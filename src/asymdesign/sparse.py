@@ -438,7 +438,7 @@ def sparse_figures(M: sp.spmatrix, Kd: sp.spmatrix, Ks: sp.spmatrix, Ka: sp.spma
     ----------
     M, Kd, Ks, Ka : scipy.sparse matrices
         Mass, damping, symmetric and skew stiffness (``M``, ``Kd`` symmetric positive definite).
-    input_error : criteria.InputError, optional
+    input_error : criteria.InputUncertainty, optional
         Known 2-norm bounds of the errors of ``Ks``, ``Kd``, ``Ka``; absorbed in the proofs.
     tol : float
         ARPACK relative tolerance of the estimates.

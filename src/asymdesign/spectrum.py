@@ -3,7 +3,7 @@
 * ``eigenvalues`` / ``spectral_abscissa``: the 2n roots of ``det(lambda^2 M + lambda Kd + Kp)``
   from the linearization as the generalized pencil ``(A, B)``,
   ``A = [[0, I], [-Kp, -Kd]]``, ``B = [[I, 0], [0, M]]`` (QZ, ``scipy.linalg.eigvals``), or from the
-  mass-whitened companion matrix (standard QR, faster; ``method="whitened"``), after the exact
+  mass-whitened companion matrix (standard QR, faster; ``algorithm="whitened"``), after the exact
   power-of-two scalings of :mod:`asymdesign.scaling`; either path falls back to the other when
   LAPACK does not converge. The rightmost eigenvalue is recomputed accurately when its error
   estimate is large (badly conditioned ``M``, real parts tiny beside ``|lambda|``).
@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 import scipy.linalg as la
 
+from .deprecation import renamed_keyword
 from .doubledouble import dd_add, dd_add_vec, dd_matmul, dd_sum, two_prod, two_sum
 from .errors import ModelError
 from .scaling import apply_exponents, equilibration_exponents
@@ -229,7 +230,8 @@ def _rightmost_estimate(eq: Equilibrated, lam: complex) -> float:
     return float(_root_estimate(1.0 / nx + 4 * n * _U * nu, deriv, curv))
 
 
-def eigenvalues(system: System, method: str = "pencil") -> np.ndarray:
+def eigenvalues(system: System, algorithm: str = "pencil", *,
+                method: str | None = None) -> np.ndarray:
     """The 2n eigenvalues of ``lambda^2 M + lambda Kd + Kp``, sorted by decreasing real part.
 
     The system is first scaled exactly (:mod:`asymdesign.scaling`): the diagonal congruence
@@ -240,7 +242,7 @@ def eigenvalues(system: System, method: str = "pencil") -> np.ndarray:
     Parameters
     ----------
     system : System
-    method : {"pencil", "whitened"}
+    algorithm : {"pencil", "whitened"}
         ``"pencil"``: QZ on ``(A, B)`` of DESIGN.md 3 (no factorization of ``M`` involved).
         ``"whitened"``: QR on ``[[0, I], [-Kp~, -Kd~]]`` with ``X~ = L^{-1} X L^{-T}``,
         ``M = L L^T`` (a congruence of the same problem; measured 2x faster at n = 100 and 30x
@@ -267,8 +269,9 @@ def eigenvalues(system: System, method: str = "pencil") -> np.ndarray:
     ``n x n`` LU factorization; it looks at the rightmost eigenvalue only, while
     :func:`abscissa_with_error` weighs every eigenvalue that may be the rightmost one.
     """
+    method = renamed_keyword("eigenvalues", "method", "algorithm", method, algorithm)
     if method not in ("pencil", "whitened"):
-        raise ValueError(f"unknown method {method!r}; choose 'pencil' or 'whitened'")
+        raise ValueError(f"unknown algorithm {method!r}; choose 'pencil' or 'whitened'")
     eq = equilibrate(system)
     lam = scaled_spectrum(eq, method)
     i = int(np.argmax(lam.real))
@@ -282,12 +285,14 @@ def eigenvalues(system: System, method: str = "pencil") -> np.ndarray:
     return lam[np.argsort(-lam.real, kind="stable")]
 
 
-def spectral_abscissa(system: System, method: str = "pencil") -> float:
+def spectral_abscissa(system: System, algorithm: str = "pencil", *,
+                      method: str | None = None) -> float:
     """Largest real part of the eigenvalues; the system is asymptotically stable iff it is < 0.
 
-    ``max Re`` of :func:`eigenvalues` (same ``method``); :func:`abscissa_with_error` also
+    ``max Re`` of :func:`eigenvalues` (same ``algorithm``); :func:`abscissa_with_error` also
     estimates its error.
     """
+    method = renamed_keyword("spectral_abscissa", "method", "algorithm", method, algorithm)
     return float(np.max(eigenvalues(system, method).real))
 
 
@@ -659,7 +664,8 @@ class AbscissaEstimate:
         return out
 
 
-def abscissa_with_error(system: System, method: str = "pencil") -> AbscissaEstimate:
+def abscissa_with_error(system: System, algorithm: str = "pencil", *,
+                        method: str | None = None) -> AbscissaEstimate:
     """The spectral abscissa, refined, and an estimate of its error.
 
     1. The exact scalings of :mod:`asymdesign.scaling` (as in :func:`eigenvalues`).
@@ -700,7 +706,7 @@ def abscissa_with_error(system: System, method: str = "pencil") -> AbscissaEstim
     Parameters
     ----------
     system : System
-    method : {"pencil", "whitened"}
+    algorithm : {"pencil", "whitened"}
         The path tried first in step 3.
 
     Returns
@@ -713,8 +719,9 @@ def abscissa_with_error(system: System, method: str = "pencil") -> AbscissaEstim
     ModelError
         When no eigen path converges.
     """
+    method = renamed_keyword("abscissa_with_error", "method", "algorithm", method, algorithm)
     if method not in ("pencil", "whitened"):
-        raise ValueError(f"unknown method {method!r}; choose 'pencil' or 'whitened'")
+        raise ValueError(f"unknown algorithm {method!r}; choose 'pencil' or 'whitened'")
     eq = equilibrate(system)
     res = _accurate(eq, method)
     lam = eq.unscale(res.lam)

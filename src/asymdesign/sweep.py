@@ -87,7 +87,7 @@ class SweepResult:
         requested one. ``verdict`` holds the words of ``Certificate.verdict`` or ``"invalid"``.
     abscissa : ndarray or None
         Spectral abscissa per point with ``exact=True`` (mass-whitened first-order matrix,
-        as ``exact.spectral_abscissa(method="whitened")``); NaN at invalid points.
+        as ``exact.spectral_abscissa(algorithm="whitened")``); NaN at invalid points.
     n_invalid : int
         Number of invalid points (``M`` or ``Kd`` not positive definite, non-finite entries,
         figures out of float range).

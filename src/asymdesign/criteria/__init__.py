@@ -37,10 +37,11 @@ from .certificate import (
 )
 from .decay import DecayRate, decay_rate
 from .invariants import (
+    PATHS,
     SOLVERS,
     SPARSE_AUTO_MAX_DENSITY,
     SPARSE_AUTO_MIN_N,
-    InputError,
+    InputUncertainty,
     Invariants,
     balanced,
     invariants,
@@ -73,6 +74,7 @@ __all__ = [
     "BEST",
     "DEFAULT_RTOL",
     "METHODS",
+    "PATHS",
     "RATIO_ROUNDING",
     "SAFETY",
     "SOLVERS",
@@ -84,7 +86,7 @@ __all__ = [
     "Criterion",
     "CriterionNames",
     "DecayRate",
-    "InputError",
+    "InputUncertainty",
     "Invariants",
     "balance_exponent",
     "balanced",
@@ -107,3 +109,16 @@ __all__ = [
     "unscale_invariants",
     "use_sparse_path",
 ]
+
+
+def __getattr__(name: str) -> object:
+    """Deprecated names: ``InputError`` is :class:`InputUncertainty` (a record of input
+    uncertainty, not an exception)."""
+    if name == "InputError":
+        import warnings
+
+        warnings.warn("asymdesign.criteria.InputError is deprecated: use InputUncertainty "
+                      "(a record of input uncertainty, not an exception)", DeprecationWarning,
+                      stacklevel=2)
+        return InputUncertainty
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -15,9 +15,10 @@ from typing import Any
 
 import numpy as np
 
+from ..deprecation import renamed_keyword
 from ..display import render
 from ..system import System
-from .invariants import InputError, Invariants, invariants
+from .invariants import InputUncertainty, Invariants, invariants
 from .registry import BEST, CriterionNames, check_method, decide, get, names
 
 __all__ = ["DEFAULT_RTOL", "METHODS", "Certificate", "best_of", "certificate_from_invariants",
@@ -139,10 +140,12 @@ def certificate_from_invariants(inv: Invariants, method: str, rtol: float) -> Ce
 
 
 def certificates(system: System, *, rtol: float = DEFAULT_RTOL,
-                 input_error: InputError | None = None,
-                 solver: str = "auto") -> dict[str, Certificate]:
-    """Every sound certificate of ``system``, keyed by method (invariants computed once)."""
-    inv = invariants(system, input_error, solver=solver)
+                 input_error: InputUncertainty | None = None,
+                 path: str = "auto", solver: str | None = None) -> dict[str, Certificate]:
+    """Every sound certificate of ``system``, keyed by method (invariants computed once);
+    ``path`` as for :func:`certify` (``solver=`` is its deprecated former name)."""
+    path = renamed_keyword("certificates", "solver", "path", solver, path)
+    inv = invariants(system, input_error, path=path)
     return {m: certificate_from_invariants(inv, m, rtol) for m in names()}
 
 
@@ -152,7 +155,8 @@ def best_of(certs: dict[str, Certificate]) -> Certificate:
 
 
 def certify(system: System, method: str = "best", *, rtol: float = DEFAULT_RTOL,
-            input_error: InputError | None = None, solver: str = "auto") -> Certificate:
+            input_error: InputUncertainty | None = None, path: str = "auto",
+            solver: str | None = None) -> Certificate:
     """Certify asymptotic stability of ``M p'' + Kd p' + Kp p = 0`` by a sufficient criterion.
 
     Parameters
@@ -165,13 +169,16 @@ def certify(system: System, method: str = "best", *, rtol: float = DEFAULT_RTOL,
         strongest reported.
     rtol : float
         Minimum relative half-width of the inconclusive band around ``ratio = 1``.
-    input_error : InputError, optional
+    input_error : InputUncertainty, optional
         Known absolute errors of the input matrices (e.g. computed from other data), added to
         the rounding estimates.
-    solver : {"auto", "dense", "sparse"}
-        ``"dense"``: LAPACK on dense matrices; ``"sparse"``: Lanczos estimates and levels proved
-        by sparse factorizations, never densifying (:mod:`asymdesign.sparse`); ``"auto"``:
-        sparse for large sparse systems (:func:`use_sparse_path`).
+    path : {"auto", "dense", "sparse"}
+        The linear-algebra path of the figures. ``"dense"``: LAPACK on dense matrices;
+        ``"sparse"``: Lanczos estimates and levels proved by sparse factorizations, never
+        densifying (:mod:`asymdesign.sparse`); ``"auto"``: sparse for large sparse systems
+        (:func:`use_sparse_path`).
+    solver : str, optional
+        Deprecated former name of ``path`` (``DeprecationWarning``).
 
     Returns
     -------
@@ -179,11 +186,12 @@ def certify(system: System, method: str = "best", *, rtol: float = DEFAULT_RTOL,
         ``certified`` is True only when stability is proven beyond the rounding band.
     """
     check_method(method)
+    path = renamed_keyword("certify", "solver", "path", solver, path)
     if rtol < 0 or not math.isfinite(rtol):
         raise ValueError(f"rtol must be a finite non-negative number (got {rtol})")
     if method == BEST:
-        return best_of(certificates(system, rtol=rtol, input_error=input_error, solver=solver))
-    return certificate_from_invariants(invariants(system, input_error, solver=solver), method, rtol)
+        return best_of(certificates(system, rtol=rtol, input_error=input_error, path=path))
+    return certificate_from_invariants(invariants(system, input_error, path=path), method, rtol)
 
 
 

@@ -12,7 +12,7 @@ import scipy.sparse as sp
 from ..errors import ModelError
 from ..system import System
 from .certificate import DEFAULT_RTOL, Certificate, certify
-from .invariants import InputError, invariants, one_norm_sparse
+from .invariants import InputUncertainty, invariants, one_norm_sparse
 from .kernels import one_norm
 from .registry import BEST, check_method
 from .rounding import EPS
@@ -64,7 +64,7 @@ def decay_rate(system: System, method: str = "best", *, rtol: float = DEFAULT_RT
     and bisects the first failure to relative width ``xtol``; the returned ``sigma`` is itself
     certified (the certified set need not be an interval, so this is the first boundary from
     ``sigma = 0``). The rounding of the shifted matrices (``Kp - sigma Kd + sigma^2 M`` cancels)
-    enters each shifted certificate as an :class:`InputError`.
+    enters each shifted certificate as an :class:`InputUncertainty`.
     """
     check_method(method)
     base = certify(system, method, rtol=rtol)
@@ -91,7 +91,7 @@ def decay_rate(system: System, method: str = "best", *, rtol: float = DEFAULT_RT
         e_d = 4.0 * EPS * (d1 + 2.0 * s * m1) + floor
         if not (math.isfinite(e_k) and math.isfinite(e_d)):
             return None  # the shifted matrices' rounding is beyond the float range
-        err = InputError(Ks=e_k, Kd=e_d, Ka=e_k)
+        err = InputUncertainty(Ks=e_k, Kd=e_d, Ka=e_k)
         try:
             c = certify(system.shifted(s), method, rtol=rtol, input_error=err)
         except ModelError:  # Kd - 2 sigma M no longer positive definite

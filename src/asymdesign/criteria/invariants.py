@@ -8,10 +8,10 @@ Rounding (docs/theory.md, "Rounding"). Every system is first equilibrated exactl
 two (:mod:`asymdesign.scaling`), so that units do not enter the error model. Every computed
 figure then carries the error bound of :mod:`asymdesign.criteria.rounding` (the LAPACK-style
 model with a *proved* condition number, shared with the batched path), plus an absolute floor
-for gradual underflow. Input errors (:class:`InputError`) and the skew parts removed from ``M``
-and ``Kd`` on input are charged with proved norms.
+for gradual underflow. Input errors (:class:`InputUncertainty`) and the skew parts removed from
+``M`` and ``Kd`` on input are charged with proved norms.
 
-Sparse systems (``solver="sparse"``, chosen automatically for large sparse inputs) never
+Sparse systems (``path="sparse"``, chosen automatically for large sparse inputs) never
 densify: Lanczos estimates choose levels that are then *proved* by sparse ``LDL^T``
 factorizations with a rigorous rounding bound (:mod:`asymdesign.sparse`); the reported errors
 are the distances to the proved levels, so a level that cannot be proved makes the verdict
@@ -28,6 +28,7 @@ import numpy as np
 import scipy.linalg as la
 import scipy.sparse as sp
 
+from ..deprecation import renamed_keyword
 from ..errors import ModelError
 from ..rigorous import lambda_min_estimate_from_factor, lambda_min_lower_bound_one
 from ..scaling import (
@@ -50,10 +51,11 @@ from .rounding import (
 )
 
 __all__ = [
+    "PATHS",
     "SOLVERS",
     "SPARSE_AUTO_MAX_DENSITY",
     "SPARSE_AUTO_MIN_N",
-    "InputError",
+    "InputUncertainty",
     "Invariants",
     "balanced",
     "invariants",
@@ -61,9 +63,11 @@ __all__ = [
     "use_sparse_path",
 ]
 
-#: Linear-algebra paths of the certificate figures.
-SOLVERS: tuple[str, ...] = ("auto", "dense", "sparse")
-#: ``solver="auto"`` takes the sparse path for sparse systems at least this large ...
+#: Linear-algebra paths of the certificate figures (``path=`` of :func:`invariants`).
+PATHS: tuple[str, ...] = ("auto", "dense", "sparse")
+#: Former name of :data:`PATHS`.
+SOLVERS = PATHS
+#: ``path="auto"`` takes the sparse path for sparse systems at least this large ...
 SPARSE_AUTO_MIN_N = 500
 #: ... whose matrices are at most this dense (stored entries / n^2).
 SPARSE_AUTO_MAX_DENSITY = 0.05
@@ -102,7 +106,7 @@ class Invariants:
 
 
 @dataclass(frozen=True)
-class InputError:
+class InputUncertainty:
     """Known bounds on the errors of the input matrices, in the system's own units.
 
     Each field bounds the spectral norm ``||E||_2`` of the error ``E`` of one matrix (a 1-norm
@@ -125,7 +129,7 @@ class InputError:
     ``||M^{-1}||_2`` and ``||Kd^{-1}||_2`` are proved bounds
     (:func:`asymdesign.rigorous.lambda_min_lower_bound`), never condition estimates. For
     matrices that were *computed* before they reached the certificate (a shifted system, a
-    vertex ``K0 + sum x_i K_i`` of an affine family, measured data). ``InputError()`` (all
+    vertex ``K0 + sum x_i K_i`` of an affine family, measured data). ``InputUncertainty()`` (all
     zero) trusts the input.
     """
 
@@ -138,43 +142,47 @@ class InputError:
         for name in ("Ks", "Kd", "Ka", "G"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0.0):
-                raise ValueError(f"InputError.{name} must be finite and >= 0 (got {v})")
+                raise ValueError(f"InputUncertainty.{name} must be finite and >= 0 (got {v})")
 
-    def __add__(self, other: InputError) -> InputError:
-        return InputError(*(getattr(self, k) + getattr(other, k)
+    def __add__(self, other: InputUncertainty) -> InputUncertainty:
+        return InputUncertainty(*(getattr(self, k) + getattr(other, k)
                             for k in ("Ks", "Kd", "Ka", "G")))
 
     def to_dict(self) -> dict[str, float]:
         return asdict(self)
 
 
-def use_sparse_path(system: System, solver: str = "auto") -> bool:
+def use_sparse_path(system: System, path: str = "auto", solver: str | None = None) -> bool:
     """Whether the figures of ``system`` are computed on the sparse path.
 
     ``"auto"``: sparse systems with ``n >= SPARSE_AUTO_MIN_N`` and every matrix at most
-    ``SPARSE_AUTO_MAX_DENSITY`` dense; dense inputs always keep the dense path.
+    ``SPARSE_AUTO_MAX_DENSITY`` dense; dense inputs always keep the dense path. ``solver=`` is
+    the deprecated former name of ``path``.
     """
-    if solver not in SOLVERS:
-        raise ValueError(f"unknown solver {solver!r}; choose one of {', '.join(SOLVERS)}")
-    if solver != "auto":
-        return solver == "sparse"
+    path = renamed_keyword("use_sparse_path", "solver", "path", solver, path)
+    if path not in PATHS:
+        raise ValueError(f"unknown path {path!r}; choose one of {', '.join(PATHS)}")
+    if path != "auto":
+        return path == "sparse"
     if not system.is_sparse or system.n < SPARSE_AUTO_MIN_N:
         return False
     nnz = max(X.nnz for X in (system.M, system.Kd, system.Kp))
     return nnz <= SPARSE_AUTO_MAX_DENSITY * system.n * system.n
 
 
-def invariants(system: System, input_error: InputError | None = None, *,
-               solver: str = "auto") -> Invariants:
+def invariants(system: System, input_error: InputUncertainty | None = None, *,
+               path: str = "auto", solver: str | None = None) -> Invariants:
     """Compute ``alpha, beta, gamma, gamma_d`` and their rounding-error estimates.
 
     Parameters
     ----------
     system : System
-    input_error : InputError, optional
+    input_error : InputUncertainty, optional
         Known errors of the input matrices, added to the estimates.
-    solver : {"auto", "dense", "sparse"}
+    path : {"auto", "dense", "sparse"}
         Linear-algebra path (:func:`use_sparse_path`); the sparse path never densifies.
+    solver : str, optional
+        Deprecated former name of ``path``.
 
     Returns
     -------
@@ -185,19 +193,20 @@ def invariants(system: System, input_error: InputError | None = None, *,
     ``Ks`` and ``Ka`` are whitened separately, ``X~ = L^{-1} X L^{-T}`` (so that a symmetric ``Kp``
     gives exactly ``gamma = 0``). ``alpha = lambda_min(Ks~)``,
     ``beta = lambda_min(L^{-1} Kd L^{-T})``, ``gamma = ||Ka~||_2`` and
-    ``gamma_d = ||R^{-1} Ka R^{-T}||_2`` with ``Kd = R R^T`` (DESIGN.md 2.1, 2.2).
+    ``gamma_d = ||R^{-1} Ka R^{-T}||_2`` with ``Kd = R R^T`` (docs/theory.md, "Certificates").
 
     On the sparse path the figures are Lanczos estimates and each error is the distance to a
     level proved by a sparse factorization (:func:`asymdesign.sparse.sparse_figures`), so
     ``alpha - err_alpha``, ``beta - err_beta`` are proven lower and ``gamma + err_gamma``,
     ``gamma_d + err_gamma_d`` proven upper bounds; unproved levels give infinite errors.
     """
-    if use_sparse_path(system, solver):
+    path = renamed_keyword("invariants", "solver", "path", solver, path)
+    if use_sparse_path(system, path):
         return _sparse_invariants(system, input_error)
     system = system.dense()
     with np.errstate(over="ignore", invalid="ignore", under="ignore"):
         try:
-            inv = _dense_invariants(system, input_error or InputError())
+            inv = _dense_invariants(system, input_error or InputUncertainty())
         except (la.LinAlgError, ValueError, OverflowError) as exc:
             raise ModelError(
                 f"cannot compute the certificate figures in float64 ({exc}); are the matrices' "
@@ -237,11 +246,11 @@ def _equilibrate(system: System) -> _Scaled:
     return _Scaled(Ms, Kds, Kps, Ma, Kda, k[0], int(k.max()), int(s[0]))
 
 
-def _input_error_scaled(e: InputError, k_max: int, s: int) -> InputError:
+def _input_error_scaled(e: InputUncertainty, k_max: int, s: int) -> InputUncertainty:
     """The user's input errors in the scaled units: ``||D E D||_2 <= 4^k_max ||E||_2``, times
     ``4^s`` (stiffness) or ``2^s`` (damping)."""
     k2 = 2 * k_max
-    return InputError(Ks=float(np.ldexp(e.Ks, 2 * s + k2)), Kd=float(np.ldexp(e.Kd, s + k2)),
+    return InputUncertainty(Ks=float(np.ldexp(e.Ks, 2 * s + k2)), Kd=float(np.ldexp(e.Kd, s + k2)),
                       Ka=float(np.ldexp(e.Ka, 2 * s + k2)), G=float(np.ldexp(e.G, s + k2)))
 
 
@@ -255,9 +264,9 @@ def _charge_removed_skew(inv: Invariants, sc: _Scaled, L: np.ndarray, whitened: 
     ``alpha`` and ``gamma`` move by at most ``||M_a~|| ||Kp~||`` and ``beta`` by
     ``||M_a~|| ||Kd~||``; for ``gamma_d`` the unwhitened bound ``||M_a|| ||M^{-1}|| ||X||``
     (``||M^{-1}||_2 <= 1/lambda_min(M_s)`` since ``x^T M x = x^T M_s x``) enters as for an
-    :class:`InputError`. The skew part of the new damping, ``Kd_a`` plus that of ``M_a M^{-1}
+    :class:`InputUncertainty`. The skew part of the new damping, ``Kd_a`` plus that of ``M_a M^{-1}
     Kd``, is gyroscopic with ``delta <= ||Kd_a~|| + ||M_a~|| ||Kd~||`` (the ``G`` charge of
-    :class:`InputError`). Whitened norms are twice the computed Frobenius norms plus their
+    :class:`InputUncertainty`). Whitened norms are twice the computed Frobenius norms plus their
     rounding estimate.
     """
     has_m, has_d = bool(np.any(sc.M_skew)), bool(np.any(sc.Kd_skew))
@@ -294,7 +303,7 @@ def _charge_removed_skew(inv: Invariants, sc: _Scaled, L: np.ndarray, whitened: 
     return Invariants(inv.alpha, inv.beta, inv.gamma, inv.gamma_d, da, db, dg, dgd)
 
 
-def _dense_invariants(system: System, e: InputError) -> Invariants:
+def _dense_invariants(system: System, e: InputUncertainty) -> Invariants:
     """Figures of the equilibrated system with proved conditioning, converted back exactly."""
     sc = _equilibrate(system)
     n = system.n
@@ -358,10 +367,10 @@ def _scaled_factor(factor: np.ndarray, scaled: np.ndarray, rows: np.ndarray) -> 
     return la.cholesky(scaled, lower=True, check_finite=False)
 
 
-def _charge_input_error(inv: Invariants, e: InputError, m_inv: float,
+def _charge_input_error(inv: Invariants, e: InputUncertainty, m_inv: float,
                         d_inv: float) -> Invariants:
     """:func:`charge_input_error` for one system (``e`` in the units of ``inv``)."""
-    if e == InputError():
+    if e == InputUncertainty():
         return inv
     da, db, dg, dgd = (float(x) for x in charge_input_error(
         inv.alpha, inv.beta, inv.gamma, inv.gamma_d, inv.err_alpha, inv.err_beta, inv.err_gamma,
@@ -388,7 +397,7 @@ def unscale_invariants(inv: Invariants, s: int) -> Invariants:
     return Invariants(a, b, g, gd, da, db, dg, dgd)
 
 
-def _sparse_invariants(system: System, input_error: InputError | None) -> Invariants:
+def _sparse_invariants(system: System, input_error: InputUncertainty | None) -> Invariants:
     """Invariants from :func:`asymdesign.sparse.sparse_figures` (proved levels as errors), on
     the exactly equilibrated system (:mod:`asymdesign.scaling`), in the system's units."""
     def csr(X):
@@ -402,7 +411,7 @@ def _sparse_invariants(system: System, input_error: InputError | None) -> Invari
         # (forming Ks and Ka would round it absolutely): nothing is proved
         return _UNPROVED
     Ks, Ka = sp.csr_matrix((Kps + Kps.T) * 0.5), sp.csr_matrix((Kps - Kps.T) * 0.5)
-    e = input_error or InputError()
+    e = input_error or InputUncertainty()
     skew = system.removed_skew
     k_max = int(k.max())
     m_inv = math.inf
@@ -420,7 +429,7 @@ def _sparse_invariants(system: System, input_error: InputError | None) -> Invari
         return _UNPROVED
     inv = _sparse_intervals(f, Ks, m_inv)
     if e_scaled.G > 0.0:
-        inv = _charge_input_error(inv, InputError(G=e_scaled.G), m_inv, 0.0)
+        inv = _charge_input_error(inv, InputUncertainty(G=e_scaled.G), m_inv, 0.0)
     try:
         return unscale_invariants(inv, s)
     except ValueError as exc:
@@ -431,9 +440,9 @@ _SPARSE_SAFE_MIN = 2.0 ** -960  # asymdesign.sparse refuses entries below this i
 _UNPROVED = Invariants(0.0, 0.0, 0.0, 0.0, math.inf, math.inf, math.inf, math.inf)
 
 
-def _sparse_input_error(e: InputError, skew: dict[str, Any], k: np.ndarray, k_max: int, s: int,
-                        Ms: sp.csr_matrix, Kds: sp.csr_matrix, Kps: sp.csr_matrix,
-                        m_inv: float) -> InputError | None:
+def _sparse_input_error(e: InputUncertainty, skew: dict[str, Any], k: np.ndarray, k_max: int,
+                        s: int, Ms: sp.csr_matrix, Kds: sp.csr_matrix, Kps: sp.csr_matrix,
+                        m_inv: float) -> InputUncertainty | None:
     """:func:`_input_error_scaled` for the sparse path (``None`` when the charge is infinite)."""
     out = _input_error_scaled(e, k_max, s)
     if not skew:
@@ -448,7 +457,7 @@ def _sparse_input_error(e: InputError, skew: dict[str, Any], k: np.ndarray, k_ma
     moved_p = ma * m_inv * kp_norm * inflate if ma else 0.0
     if not all(math.isfinite(v) for v in (moved_d, moved_p, kda)):
         return None
-    total = out + InputError(Ks=moved_p, Kd=moved_d, Ka=moved_p, G=(kda + moved_d) * inflate)
+    total = out + InputUncertainty(Ks=moved_p, Kd=moved_d, Ka=moved_p, G=(kda + moved_d) * inflate)
     return total if all(math.isfinite(v) for v in total.to_dict().values()) else None
 
 

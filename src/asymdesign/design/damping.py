@@ -17,7 +17,7 @@ import cvxpy as cp
 import numpy as np
 from scipy.optimize import minimize_scalar
 
-from ..criteria import InputError, invariants
+from ..criteria import InputUncertainty, invariants
 from ..errors import ModelError
 from ..system import System, congruence_solve
 from .conic import (
@@ -97,7 +97,7 @@ class DampingProblem:
         """The numeric system at ``z = (y, x)``."""
         return System(self.M, _combine(self.raw_kd, z[: self.m]), _combine(self.kp, z[self.m:]))
 
-    def input_error(self, z: np.ndarray) -> InputError:
+    def input_error(self, z: np.ndarray) -> InputUncertainty:
         """Rounding bound of the matrices :meth:`system` forms at ``z = (y, x)``.
 
         ``Kd(y) = Kd0 + sum_j y_j D_j`` and ``Kp(x) = Kp + sum_i x_i K_i`` both cancel when the
@@ -108,7 +108,7 @@ class DampingProblem:
         z = np.asarray(z, dtype=np.float64)
         e_d = formation_error(self.raw_kd[0], self.raw_kd[1:], z[: self.m])
         e_k = formation_error(self.kp[0], self.kp[1:], z[self.m:])
-        return InputError(Ks=e_k, Kd=e_d, Ka=e_k)
+        return InputUncertainty(Ks=e_k, Kd=e_d, Ka=e_k)
 
 
 def _combine(mats: Sequence[np.ndarray], coef: np.ndarray) -> np.ndarray:

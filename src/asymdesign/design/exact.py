@@ -31,6 +31,7 @@ import numpy as np
 import sympy as sp
 from scipy.optimize import Bounds, minimize
 
+from ..deprecation import renamed_keyword
 from ..scan import Limit, scan_limit
 from ..system import System
 from .exact_problem import ExactProblem, stability_margin
@@ -547,7 +548,8 @@ def exact_optimum(
     *,
     start: Sequence[float],
     eps: float = 1e-9,
-    method: str = "auto",
+    algorithm: str = "auto",
+    method: str | None = None,
     n_starts: int = 5,
     seed: int = 0,
     radius: float | None = None,
@@ -570,11 +572,13 @@ def exact_optimum(
         never worse than ``start``.
     eps : float
         Stability margin: ``spectral_abscissa <= -eps``.
-    method : {"auto", "bracket", "lienard-chipart", "derivative-free"}
+    algorithm : {"auto", "bracket", "lienard-chipart", "derivative-free"}
         ``"auto"``: ``"bracket"`` for one variable, ``"lienard-chipart"`` for
         ``n <= LIENARD_CHIPART_MAX_N`` degrees of freedom, ``"derivative-free"`` otherwise or
         when the Liénard–Chipart search fails (raises, e.g. on rounding at a start near the
         boundary, or no IPOPT run converges).
+    method : str, optional
+        Deprecated former name of ``algorithm``.
     n_starts : int
         Local searches: ``start`` plus ``n_starts - 1`` random verified feasible points (drawn in
         the box, or ``start +- scale`` where unbounded).
@@ -596,8 +600,9 @@ def exact_optimum(
         (``x = None``), or no local solve converged (``x`` = the best verified point, at least
         ``start``).
     """
+    method = renamed_keyword("exact_optimum", "method", "algorithm", method, algorithm)
     if method not in _METHODS:
-        raise ValueError(f"unknown method {method!r}; choose from {', '.join(_METHODS)}")
+        raise ValueError(f"unknown algorithm {method!r}; choose from {', '.join(_METHODS)}")
     eps = _check_eps(eps)
     dim = family.dim
     c = np.asarray(objective, dtype=np.float64).reshape(-1)
@@ -622,7 +627,7 @@ def exact_optimum(
         chosen = ("bracket" if dim == 1 else "lienard-chipart"
                   if family.n <= LIENARD_CHIPART_MAX_N else "derivative-free")
     if chosen == "bracket" and dim != 1:
-        raise ValueError(f"method 'bracket' needs one design variable (got {dim})")
+        raise ValueError(f"algorithm 'bracket' needs one design variable (got {dim})")
     if not prob.feasible(x0):
         return _result(prob, None, name[chosen], "failed",
                        "start violates the constraints; no search done")

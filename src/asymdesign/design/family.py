@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 import sympy as sp
 
-from ..criteria import InputError
+from ..criteria import InputUncertainty
 from ..errors import ModelError
 from ..symbolic.parametric import ParametricSystem
 from ..system import System
@@ -167,7 +167,7 @@ class AffineFamily:
 
     __call__ = at
 
-    def input_error(self, x: Sequence[float]) -> InputError:
+    def input_error(self, x: Sequence[float]) -> InputUncertainty:
         """Rounding bound of ``Kp(x) = K0 + sum_i x_i K_i`` formed in floating point.
 
         :func:`formation_error` for ``Ks`` and ``Ka``: the sum can cancel, so its rounding is an
@@ -175,7 +175,7 @@ class AffineFamily:
         used as given (no error charged).
         """
         e = formation_error(self.K0, self.K, self._x(x))
-        return InputError(Ks=e, Ka=e)
+        return InputUncertainty(Ks=e, Ka=e)
 
     def formation_errors(self, X: Any) -> np.ndarray:
         """:meth:`input_error`'s bound at many points at once.

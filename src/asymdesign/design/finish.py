@@ -18,7 +18,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from ..criteria import Certificate, InputError
+from ..criteria import Certificate, InputUncertainty
 from ..errors import ModelError
 from ..system import System
 from .result import DesignResult, ExactOptimum
@@ -42,7 +42,7 @@ def constrained(make_system: Callable[[np.ndarray], System], feasible: Callable[
 
 def certified_toward(make_system: Callable[[np.ndarray], System], x_opt: np.ndarray,
                      refs: Sequence[np.ndarray | None], method: str,
-                     input_error: Callable[[np.ndarray], InputError] | None = None,
+                     input_error: Callable[[np.ndarray], InputUncertainty] | None = None,
                      ) -> list[tuple[np.ndarray | None, np.ndarray, Certificate]]:
     """Back off from ``x_opt`` toward each reference point in turn.
 

@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 import sympy as sp
 
-from ..criteria import InputError
+from ..criteria import InputUncertainty
 from ..errors import ModelError
 from ..symbolic.parametric import ParametricSystem, to_casadi_matrix
 from ..system import System
@@ -40,7 +40,7 @@ class Parametrization:
     names : tuple of str
     psys : ParametricSystem or None
     input_error : callable or None
-        ``x -> InputError``, the rounding bound of the matrices :meth:`system` forms at ``x``
+        ``x -> InputUncertainty``, the rounding bound of the matrices :meth:`system` forms at ``x``
         (:meth:`AffineFamily.input_error` for an affine family: ``K0 + sum_i x_i K_i`` can
         cancel); charged to every certificate of the design. ``None``: no bound is known and
         the evaluated float matrices are certified as they are.
@@ -51,7 +51,7 @@ class Parametrization:
     n: int
     names: tuple[str, ...]
     psys: ParametricSystem | None = None
-    input_error: Callable[[np.ndarray], InputError] | None = None
+    input_error: Callable[[np.ndarray], InputUncertainty] | None = None
 
     @classmethod
     def create(cls, param: Any) -> Parametrization:
@@ -89,7 +89,7 @@ class Parametrization:
         F = ca.Function("family", [x], [ca.DM(fam.M), ca.DM(fam.Kd), Kp], ["p"], ["M", "Kd", "Kp"])
         return cls(F, fam.dim, fam.n, tuple(fam.names), input_error=fam.input_error)
 
-    def error(self, x: Sequence[float]) -> InputError | None:
+    def error(self, x: Sequence[float]) -> InputUncertainty | None:
         """:attr:`input_error` at ``x`` (``None`` when no bound is known)."""
         return None if self.input_error is None else self.input_error(np.ravel(x))
 

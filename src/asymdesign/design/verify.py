@@ -6,7 +6,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from ..criteria import Certificate, InputError, certify
+from ..criteria import Certificate, InputUncertainty, certify
 from ..errors import ModelError
 from ..system import System
 
@@ -18,7 +18,7 @@ BACKOFF_STEPS = (1e-9, 1e-8, 1e-7, 1e-6, 1e-5, 1e-4, 1e-3, 1e-2, 0.1, 0.5, 1.0)
 
 def back_off(make_system: Callable[[np.ndarray], System], x_opt: np.ndarray,
              x_ref: np.ndarray | None, method: str,
-             input_error: Callable[[np.ndarray], InputError] | None = None,
+             input_error: Callable[[np.ndarray], InputUncertainty] | None = None,
              ) -> tuple[np.ndarray | None, Certificate | None]:
     """A certified point on the segment from the optimum ``x_opt`` toward ``x_ref``.
 
