@@ -44,7 +44,8 @@ def test_wedge_table(capsys):
                  "squeeze force  5 N", "cn = 1.5", "mass", "inertia"):
         assert text in out, text
     header = next(ln for ln in out.splitlines() if ln.startswith("phi [deg]"))
-    for col in ("alpha", "beta", "gamma", "gamma_d", "ratio Thm1", "ratio dw", "abscissa"):
+    for col in ("alpha", "beta", "gamma", "gamma_d", "ratio shapiro", "ratio damping_weighted",
+                "abscissa"):
         assert col in header
     body = out.split(header)[1].split("\n\n")[0].strip().splitlines()
     rows = [ln for ln in body if ln[:1].isdigit()]

@@ -294,18 +294,19 @@ def _wedge_lines(study: Any, *, w0: dict, plot: str | None = None) -> list[str]:
     inertia = "from the plate" if p["inertia"] is None else "given"
     out += [f"  inertia        {w0['inertia_used']:.4g} kg m^2 at phi = 0 ({inertia})", ""]
     margins = wedge_margins(study)
-    ratio_s, ratio_d = 1.0 - margins["shapiro"], 1.0 - margins["damping_weighted"]
+    names = [n for n in study.certified if n in margins]  # the criteria the study evaluated
     m = len(study.phi)
     idx = np.unique(np.round(np.linspace(0, m - 1, min(m, WEDGE_ROWS))).astype(int))
-    rows = [["phi [deg]", "alpha", "beta", "gamma", "gamma_d", "ratio Thm1", "ratio dw",
+    rows = [["phi [deg]", "alpha", "beta", "gamma", "gamma_d", *(f"ratio {n}" for n in names),
              "abscissa", "certified"]]
     for i in idx:
-        cs, cd = bool(study.certified["shapiro"][i]), bool(study.certified["damping_weighted"][i])
-        cert = "both" if cs and cd else "Thm1" if cs else "dw" if cd else "none"
+        certified = [n for n in names if bool(study.certified[n][i])]
+        cert = ("all" if len(certified) == len(names) else "+".join(certified)) or "none"
+        ratios = [1.0 - float(margins[n][i]) for n in names]
         rows.append([f"{math.degrees(study.phi[i]):.3f}",
                      *(fmt(float(v)) for v in (study.alpha[i], study.beta[i], study.gamma[i],
-                                               study.gamma_d[i], ratio_s[i], ratio_d[i],
-                                               study.abscissa[i])), cert])
+                                               study.gamma_d[i], *ratios, study.abscissa[i])),
+                     cert])
     out += columns(rows)
     if len(idx) < m:
         out.append(f"({len(idx)} of {m} sampled angles shown; --json gives all)")
