@@ -34,7 +34,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
      "deprecation"),
     ("system", "sparse", "spectrum", "files", "io"),
     ("criteria",),
-    ("exact", "batch", "rational"),
+    ("exact", "batch", "stacked", "rational"),
     ("symbolic", "plot", "examples"),
     ("sweep", "design"),
     ("grasp",),
