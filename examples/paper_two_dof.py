@@ -23,15 +23,19 @@ import numpy as np
 import sympy as sp
 
 import asymdesign as ad
+from asymdesign import criteria
 from asymdesign.examples import two_dof
 from asymdesign.plot import plot_sweep_margin, save
+from asymdesign.report import set_text
 from asymdesign.symbolic import ParametricSystem, derive
 
-LABELS = {"shapiro": "Theorem 1 (shapiro)", "damping_weighted": "damping-weighted"}
+LABELS = criteria.labels()  # the readable name of each registered criterion
 
 
 def interval_text(pset) -> str:
-    return " U ".join(f"[{lo:.6g}, {hi:.6g})" for lo, hi in pset.intervals()) or "empty"
+    """The set with 6 significant digits, open and closed ends as they are (the report's
+    printer)."""
+    return set_text(pset, digits=6)
 
 
 def main(argv: list[str]) -> int:

@@ -6,7 +6,7 @@ import pytest
 
 from asymdesign.criteria import METHODS
 from asymdesign.design import forms
-from asymdesign.design.forms import BEST, DESIGN_FORMS, design_form, design_method
+from asymdesign.design.forms import BEST_DESIGN_CRITERION, DESIGN_FORMS, design_form, design_method
 from asymdesign.errors import ModelError
 
 
@@ -18,7 +18,7 @@ def test_every_criterion_has_its_design_forms():
 
 
 def test_best_means_the_damping_weighted_criterion():
-    assert design_method("best") == BEST == "damping_weighted"
+    assert design_method("best") == BEST_DESIGN_CRITERION == "damping_weighted"
     with pytest.raises(ValueError, match="choose one of shapiro, damping_weighted, best"):
         design_method("nope")
     with pytest.raises(ValueError, match="unknown method 'best'"):

@@ -53,7 +53,7 @@ def test_sweep_range_canonical_and_deprecated_spellings_agree(tmp_path: Path) ->
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         axis = load_sweep_study(new).grid["s"]
-    with pytest.warns(DeprecationWarning, match="start and stop are deprecated"):
+    with pytest.warns(FutureWarning, match="start and stop are deprecated"):
         old_axis = load_sweep_study(old).grid["s"]
     assert np.array_equal(axis, old_axis)
     assert np.array_equal(axis, np.linspace(0.0, np.pi, 7))
@@ -67,7 +67,7 @@ def test_sweep_range_may_run_downwards(tmp_path: Path) -> None:
 def test_study_parameter_accepts_deprecated_range_keys(tmp_path: Path) -> None:
     new = _write(tmp_path, STUDY.replace("RANGE", "min = 0, max = 2, num = 5"), "new.toml")
     old = _write(tmp_path, STUDY.replace("RANGE", "start = 0, stop = 2, num = 5"), "old.toml")
-    with pytest.warns(DeprecationWarning):
+    with pytest.warns(FutureWarning):
         p_old = load_study_file(old).parameters["s"]
     p_new = load_study_file(new).parameters["s"]
     assert (p_old.min, p_old.max, p_old.num) == (p_new.min, p_new.max, p_new.num) == (0, 2, 5)

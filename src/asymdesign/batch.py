@@ -199,7 +199,7 @@ class BatchCertificates:
         return certificate_from_invariants(inv, self.method, self.rtol)
 
     def to_dict(self) -> dict[str, Any]:
-        """Plain-Python lists (floats may be NaN/inf; see ``asymdesign.io.dumps_json``)."""
+        """Plain-Python lists (floats may be NaN/inf; see ``asymdesign.files.dumps_json``)."""
         out: dict[str, Any] = {"method": self.method, "rtol": self.rtol, "n": self.n}
         for key in ("alpha", "beta", "gamma", "gamma_d", "err_alpha", "err_beta", "err_gamma",
                     "err_gamma_d"):

@@ -8,7 +8,8 @@
   ``F = [[0, I], [-M^{-1} Kp, -M^{-1} Kd]]``; stable iff ``P`` is positive definite.
 * ``compare``: every certificate beside the exact verdict.
 * ``stability_boundary``: for a one-parameter family ``t -> System``, the largest ``t`` certified
-  by each criterion and the exact first crossing, bracketed on a grid and refined by Brent's method.
+  by each criterion (grid scan, then bisection) and the exact first crossing (grid scan, then
+  Brent's method), both by :func:`asymdesign.scan.scan_limit`.
 """
 
 from __future__ import annotations

@@ -4,7 +4,7 @@ Every one-parameter limit in the package is found the same way: a grid is scanne
 point for the first point where a test fails, then the bracket between that point and the last
 passing one is refined to a tolerance. :func:`scan_limit` does both; :class:`Limit` is its
 result (``CriterionLimit`` of :func:`asymdesign.exact.stability_boundary` and ``ScaleLimit`` of
-:func:`asymdesign.grasp.synthesis.max_preload` are this class).
+:func:`asymdesign.grasp.preload.max_preload` are this class).
 
 A *test* maps a parameter ``t`` to ``""`` when ``t`` passes and to the reason it fails otherwise.
 Three refinements of the first failing grid bracket are offered:

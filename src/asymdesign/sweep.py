@@ -50,9 +50,9 @@ from typing import Any
 
 import numpy as np
 
-from .batch import BATCH_METHODS, VERDICTS, ItemError, evaluate
-from .criteria import DEFAULT_RTOL
-from .errors import ModelError
+from .batch import BATCH_METHODS, evaluate
+from .criteria import DEFAULT_RTOL, VERDICTS
+from .errors import ItemError, ModelError
 
 __all__ = ["SweepResult", "SweepStudy", "load_sweep_study", "sweep"]
 

@@ -16,7 +16,7 @@ from typing import Any
 
 from ..errors import ModelError
 from ..exact import compare
-from ..io import dumps_json, load_system
+from ..files import dumps_json, load_system
 from ..report import text_lines
 from .common import EXIT_CERTIFIED, EXIT_NOT_CERTIFIED, WEDGE_N, error
 

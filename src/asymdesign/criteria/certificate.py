@@ -17,6 +17,7 @@ import numpy as np
 
 from ..deprecation import renamed_keyword
 from ..display import render
+from ..errors import ModelError
 from ..system import System
 from .invariants import InputUncertainty, Invariants, invariants
 from .registry import BEST, CriterionNames, check_method, decide, get, names
@@ -78,7 +79,7 @@ class Certificate:
     reason: str
 
     def to_dict(self) -> dict[str, Any]:
-        """Plain-Python fields (floats may be ``inf``; see ``asymdesign.io.dumps_json``)."""
+        """Plain-Python fields (floats may be ``inf``; see ``asymdesign.files.dumps_json``)."""
         return asdict(self)
 
     def _repr_html_(self) -> str:
@@ -205,8 +206,12 @@ def min_damping_scale(system: System, method: str = "damping_weighted",
     ``d > gamma/(beta0 sqrt(alpha))``, the damping-weighted bound ``d > gamma_d0/sqrt(alpha)``
     (docs/theory.md, "Certificates"). Returns ``inf`` when the criterion is not applicable
     (``Ks`` not positive definite: no damping suffices) and ``0.0`` when ``Ka = 0``. Just above
-    ``d*`` the verdict is inconclusive (rounding band).
+    ``d*`` the verdict is inconclusive (rounding band). ``ModelError`` for a criterion whose
+    ratio does not scale like ``1/d`` (:attr:`Criterion.inverse_in_damping`).
     """
+    if not get(method).inverse_in_damping:
+        raise ModelError(f"method: criterion {method!r} does not scale like 1/d with the "
+                         "damping; min_damping_scale needs one that does")
     cert = certify(system, method, rtol=rtol)
     if not cert.applicable:
         return math.inf

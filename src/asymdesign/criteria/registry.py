@@ -78,6 +78,9 @@ class Criterion:
         Where the criterion is stated and proved (a section of docs/theory.md).
     color : str
         Matplotlib colour of the criterion in charts.
+    inverse_in_damping : bool
+        Whether the ratio of ``(M, d Kd, Kp)`` is ``ratio(M, Kd, Kp) / d`` for every ``d > 0``
+        (then :func:`~asymdesign.criteria.min_damping_scale` is the ratio itself).
     closed_form : callable, optional
         For SymPy derivations (``n <= 3``): given an object with attributes ``Ks, M, Kd, detM,
         detKd, wMw, wDw, beta`` (SymPy matrices and expressions; ``beta`` may be ``None``),
@@ -96,6 +99,7 @@ class Criterion:
     source: str = ""
     color: str = "tab:gray"
     closed_form: Callable[[Any], tuple[Any, str]] | None = None
+    inverse_in_damping: bool = False
 
     def __post_init__(self) -> None:
         if not (isinstance(self.name, str) and self.name.isidentifier()

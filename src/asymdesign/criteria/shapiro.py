@@ -81,6 +81,7 @@ CRITERION = register(Criterion(
     ratio=ratio,
     interval=interval,
     closed_form=closed_form,
+    inverse_in_damping=True,  # beta grows like d, gamma_d shrinks like 1/d
     source="docs/theory.md, Certificates",
     color="tab:blue",
 ))

@@ -29,11 +29,11 @@ from ..criteria import METHODS, Invariants
 from ..errors import ModelError
 from .ipopt_options import casadi_module
 
-__all__ = ["BEST", "DESIGN_FORMS", "DesignForm", "design_form", "design_method"]
+__all__ = ["BEST_DESIGN_CRITERION", "DESIGN_FORMS", "DesignForm", "design_form", "design_method"]
 
 #: The criterion that ``method="best"`` designs with: the damping-weighted certified set contains
 #: Theorem 1's, also under rounding (docs/theory.md, "Certificates").
-BEST = "damping_weighted"
+BEST_DESIGN_CRITERION = "damping_weighted"
 
 
 def _symmetric_block(X: Any, S: Any) -> Any:
@@ -166,7 +166,8 @@ def design_form(method: str) -> DesignForm:
 
 
 def design_method(method: str, *, best: bool = True) -> str:
-    """``method`` checked for a design form; ``"best"`` (when allowed) means :data:`BEST`.
+    """``method`` checked for a design form; ``"best"`` (when allowed) means
+    :data:`BEST_DESIGN_CRITERION`.
 
     Raises
     ------
@@ -176,7 +177,7 @@ def design_method(method: str, *, best: bool = True) -> str:
         For a criterion without design forms.
     """
     if best and method == "best":
-        return BEST
+        return BEST_DESIGN_CRITERION
     if method not in METHODS:
         extra = ", best" if best else ""
         raise ValueError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}{extra}")

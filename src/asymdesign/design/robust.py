@@ -25,7 +25,7 @@ from ..criteria import Certificate, certify
 from ..errors import ModelError
 from ..symbolic.parametric import ParametricSystem
 from .family import AffineFamily
-from .forms import BEST
+from .forms import BEST_DESIGN_CRITERION
 
 __all__ = ["RobustCertificate", "certify_polytope"]
 
@@ -62,7 +62,7 @@ class RobustCertificate:
     reason: str
 
     def to_dict(self) -> dict[str, Any]:
-        """Plain-Python fields (floats may be ``inf``; see ``asymdesign.io.dumps_json``)."""
+        """Plain-Python fields (floats may be ``inf``; see ``asymdesign.files.dumps_json``)."""
         return {
             "certified": self.certified,
             "method": self.method,
@@ -136,7 +136,7 @@ def certify_polytope(family: AffineFamily | ParametricSystem, vertices: Sequence
     """
     fam = _as_family(family)
     V = _vertices(vertices, fam.dim)
-    used = BEST if method == "best" else method
+    used = BEST_DESIGN_CRITERION if method == "best" else method
     certs = tuple(certify(fam.at(v), used, input_error=fam.input_error(v)) for v in V)
     ratios = np.array([c.ratio for c in certs])
     failed = [i for i, c in enumerate(certs) if not c.certified]

@@ -6,8 +6,8 @@ by :func:`asymdesign.files.parse_header`) and a list of analyses. This module va
 parameters (:func:`parse_study_parameters`), the keys every analysis shares
 (:func:`analysis_entries`: ``type``, ``name``, ``title``) and each analysis type's own keys, one
 parser per type (:data:`ANALYSIS_PARSERS`): ``certify``, ``sweep``, ``loci``, ``derive``,
-``design`` and ``grasp``. The parsers return plain validated data; :mod:`asymdesign.study` builds
-the systems and studies from it.
+``design`` and ``grasp``. The parsers return plain validated data; :mod:`asymdesign.studies.load`
+builds the systems and studies from it.
 
 Messages: ``"analysis[k].<key> (line N): <why>"``, the line found inside the k-th
 ``[[analysis]]`` block (:meth:`asymdesign.files.Located.block`).

@@ -5,7 +5,8 @@ in the ``[sweep]`` table of sweep files, and on the command line (``--grid s=0:4
 are read here into a :class:`Range`.
 
 Deprecated: the keys ``start`` and ``stop`` (the old spelling of sweep axes) are still read as
-``min`` and ``max``, with a :class:`DeprecationWarning`; they will be removed in the next release.
+``min`` and ``max``, with a :class:`FutureWarning` (a deprecation of the file format, shown to
+the user by default); they will be removed in the next release.
 """
 
 from __future__ import annotations
@@ -26,7 +27,7 @@ __all__ = ["DEPRECATED_RANGE_KEYS", "RANGE_KEYS", "Range", "parse_range", "parse
 
 #: Keys of a range table.
 RANGE_KEYS = ("min", "max", "num")
-#: Old spellings still read (with a DeprecationWarning): old key -> key.
+#: Old spellings still read (with a FutureWarning): old key -> key.
 DEPRECATED_RANGE_KEYS = {"start": "min", "stop": "max"}
 
 
@@ -46,7 +47,7 @@ class Range:
 
 
 def _canonical(spec: Mapping[str, Any], where: str) -> dict[str, Any]:
-    """``spec`` with ``start``/``stop`` renamed ``min``/``max`` (DeprecationWarning)."""
+    """``spec`` with ``start``/``stop`` renamed ``min``/``max`` (FutureWarning)."""
     old = [k for k in DEPRECATED_RANGE_KEYS if k in spec]
     if not old:
         return dict(spec)
@@ -55,7 +56,7 @@ def _canonical(spec: Mapping[str, Any], where: str) -> dict[str, Any]:
         new = DEPRECATED_RANGE_KEYS[clash[0]]
         raise ModelError(f"{where}.{clash[0]}: give {new}, not both {new} and {clash[0]}")
     warnings.warn(f"{where}: the range keys start and stop are deprecated; write "
-                  "{ min = ..., max = ..., num = ... }", DeprecationWarning, stacklevel=4)
+                  "{ min = ..., max = ..., num = ... }", FutureWarning, stacklevel=4)
     return {DEPRECATED_RANGE_KEYS.get(k, k): v for k, v in spec.items()}
 
 

@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from ..criteria import METHODS
+from ..criteria import check_method as check_criterion
 from ..errors import ModelError
 from .contact import HertzLinearContact, HertzWaltonContact, LinearContact
 from .planar import Arc, FingerContact, GraspObject, PlanarGrasp, Segment
@@ -84,9 +84,8 @@ def normal_force(c: FingerContact) -> float:
 
 
 def check_method(method: str) -> None:
-    """``ValueError`` unless ``method`` is a criterion name."""
-    if method not in METHODS:
-        raise ValueError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}")
+    """``ValueError`` unless ``method`` is a registered criterion (not ``"best"``)."""
+    check_criterion(method, allow_best=False)
 
 
 class GraspBuilder:

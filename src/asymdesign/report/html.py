@@ -28,6 +28,7 @@ __all__ = [
     "VERDICT_COLOURS",
     "certificate_html",
     "design_result_html",
+    "study_result_html",
     "sweep_html",
     "table_html",
     "verdict_badge",
@@ -344,3 +345,16 @@ def _point_rows(sweep_result: Any, parameter: str, values: np.ndarray,
     caption = (f"first {n} of {values.size} points" if values.size > n
                else f"all {values.size} points")
     return table_html(rows, header=header, caption=caption)
+
+
+def study_result_html(result: Any) -> str:
+    """HTML summary of a study run (:class:`asymdesign.studies.StudyResult`): one row per
+    analysis with its headline and output files."""
+    rows = [(a.name, a.type, a.headline or (a.summary[0] if a.summary else ""),
+             ", ".join(a.outputs))
+            for a in result.analyses]
+    head = (f"<b>study {html.escape(result.name or result.source or '')}</b>: "
+            f"{len(result.analyses)} analyses, {len(result.outputs)} files in "
+            f"<code>{html.escape(result.outdir)}</code> ({result.elapsed:.1f} s)")
+    body = table_html(rows, header=["analysis", "type", "result", "outputs"])
+    return f"<div>{head}{body}</div>"

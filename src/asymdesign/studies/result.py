@@ -2,12 +2,11 @@
 
 from __future__ import annotations
 
-import html
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ..report.html import table_html
+from ..report.html import study_result_html
 
 __all__ = ["AnalysisResult", "StudyResult"]
 
@@ -97,11 +96,5 @@ class StudyResult:
                 "analyses": [a.to_dict() for a in self.analyses]}
 
     def _repr_html_(self) -> str:
-        rows = [(a.name, a.type, a.headline or (a.summary[0] if a.summary else ""),
-                 ", ".join(a.outputs))
-                for a in self.analyses]
-        head = (f"<b>study {html.escape(self.name or self.source or '')}</b>: "
-                f"{len(self.analyses)} analyses, {len(self.outputs)} files in "
-                f"<code>{html.escape(self.outdir)}</code> ({self.elapsed:.1f} s)")
-        body = table_html(rows, header=["analysis", "type", "result", "outputs"])
-        return f"<div>{head}{body}</div>"
+        """HTML summary for notebooks (:func:`asymdesign.report.html.study_result_html`)."""
+        return study_result_html(self)

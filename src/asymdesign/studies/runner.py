@@ -11,7 +11,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from ..errors import ModelError
-from ..io import dumps_json
+from ..files import dumps_json
 from ..report.markdown import progress_line, study_report, written_line
 from .registry import RUNNERS
 from .result import AnalysisResult, StudyResult

@@ -120,11 +120,14 @@ def parametric_system(header: Header, loc: Located | None = None) -> ParametricS
 def parse_header(loc: Located, data: dict[str, Any], top: set[str], *,
                  allow_no_parameters: bool = False
                  ) -> tuple[dict[str, sp.Symbol], ParametricSystem]:
-    """Top-level keys, ``name``/``description``, ``[parameters]`` and ``[system]`` of a study.
+    """Deprecated: :func:`asymdesign.files.parse_header` (the one header parser) and
+    :func:`parametric_system`.
 
-    ``top`` is the set of allowed top-level keys. Returns the declared symbols and the system
-    (:func:`asymdesign.files.parse_header` and :func:`parametric_system`).
+    ``top`` is the set of allowed top-level keys. Returns the declared symbols and the system.
     """
+    warnings.warn("asymdesign.symbolic.study.parse_header is deprecated: use "
+                  "asymdesign.files.parse_header and parametric_system", DeprecationWarning,
+                  stacklevel=2)
     header = parse_file_header(loc, data, set(top) - set(HEADER_KEYS),
                                allow_no_parameters=allow_no_parameters)
     return header.symbols, parametric_system(header)
