@@ -379,6 +379,18 @@ def test_difference_nan_error_no_longer_falls_back_on_theorem1() -> None:
     assert not new.certified and new.inconclusive
 
 
+def test_difference_unproved_nan_gamma_blocks_damping_weighted() -> None:
+    """The sparse path reports a failed ``gamma`` estimate as ``gamma = NaN, err_gamma = inf``
+    (``_sparse_intervals``: value kept, error inf) while ``gamma_d`` may be proved. Old:
+    Theorem 1's hi was ``inf`` and ``min(q_d, inf)`` kept the damping-weighted bound; new:
+    ``NaN + inf`` makes Theorem 1's hi NaN and ``minimum`` propagates it, so damping_weighted
+    no longer certifies. Sound (stricter), but a loss of power that System inputs can reach on
+    the sparse path; not demonstrated end to end here."""
+    t = (1.0, 1e-12, 1.0, 1e-12, math.nan, math.inf, 0.5, 1e-12)
+    assert old_cert(t, "damping_weighted").certified
+    assert not certificate_from_invariants(new_inv(t), "damping_weighted", RTOL).certified
+
+
 def test_difference_nan_alpha() -> None:
     """NaN ``alpha``: old said applicable, ratio NaN, inconclusive; new says ratio ``inf``,
     margin ``-inf``, tolerance ``rtol``, "not certified" (decide masks it as not applicable,
