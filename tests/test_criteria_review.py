@@ -11,8 +11,8 @@ What this file checks, and against what:
    negative ``alpha``/``beta``, errors larger than the value). The rule of the review: the new
    code must never certify what the old code did not.
 2. **Scalar path = batch path.** The criteria's ``interval`` + :func:`decide` on arrays (what
-   :func:`asymdesign.batch._verdicts` does) against the scalar path row by row, and
-   :func:`asymdesign.batch._best` against :func:`asymdesign.criteria.best_of`.
+   :func:`asymdesign.batch.batch_verdicts` does) against the scalar path row by row, and
+   :func:`asymdesign.batch.best_index` against :func:`asymdesign.criteria.best_of`.
 3. **Soundness against the exact reference.** Random and tight (exact-boundary) systems,
    ``n = 1..6``, hidden by power-of-two congruences and unit scalings over hundreds of binary
    orders: everything ``certify`` / ``certify_batch`` certify must be Hurwitz by exact rational
@@ -24,9 +24,12 @@ What this file checks, and against what:
    ``certify_batch(...).best``, ``best_code``, ``[i]`` and ``verdict()`` against per-system
    ``certify``.
 
-Differences found are pinned below: ``xfail(strict=True)`` for the ones that are bugs (they
-assert the behaviour the old code had or that the documentation promises), plain tests for the
-deliberate or harmless changes (they assert old and new behaviour, so a further change is seen).
+The review's findings (a -inf or negative figure certified by hand-made Invariants, NaN
+tolerances, a NaN alpha reported applicable, "best" choices that differed between the batch and
+per-system paths on NaN/-inf ratios, np.choose's 64-array limit, a result recomputed with a
+replaced criterion, and two NaN cases stricter than before) were fixed; each test below now pins
+the fixed behaviour. The deliberate changes assert old and new behaviour, so a further change is
+seen.
 """
 
 from __future__ import annotations
@@ -370,46 +373,40 @@ def test_difference_nan_beta_no_longer_certifies_damping_weighted() -> None:
     assert not new.certified and new.inconclusive
 
 
-def test_difference_nan_error_no_longer_falls_back_on_theorem1() -> None:
-    """Old ``_safe_quotient`` mapped a NaN numerator to ``inf`` and ``min(inf, hi1)`` kept
-    Theorem 1's bound; new ``minimum`` propagates the NaN. Stricter."""
+def test_nan_error_falls_back_on_theorem1_as_before() -> None:
+    """A NaN error of ``gamma_d`` is no bound (``proved_figures`` makes it ``inf``), and the
+    damping-weighted upper value falls back on Theorem 1's, as in the old code (sound since
+    ``gamma_d <= gamma / beta``). The review found the first version of the registry stricter
+    here (``minimum`` propagated the NaN)."""
     t = (1.0, 1e-16, 1.0, 1e-16, 0.5, 1e-16, 0.5, math.nan)
     assert old_cert(t, "damping_weighted").certified
-    new = certificate_from_invariants(new_inv(t), "damping_weighted", RTOL)
-    assert not new.certified and new.inconclusive
+    assert certificate_from_invariants(new_inv(t), "damping_weighted", RTOL).certified
 
 
-def test_difference_unproved_nan_gamma_blocks_damping_weighted() -> None:
+def test_unproved_nan_gamma_does_not_block_damping_weighted() -> None:
     """The sparse path reports a failed ``gamma`` estimate as ``gamma = NaN, err_gamma = inf``
-    (``_sparse_intervals``: value kept, error inf) while ``gamma_d`` may be proved. Old:
-    Theorem 1's hi was ``inf`` and ``min(q_d, inf)`` kept the damping-weighted bound; new:
-    ``NaN + inf`` makes Theorem 1's hi NaN and ``minimum`` propagates it, so damping_weighted
-    no longer certifies. Sound (stricter), but a loss of power that System inputs can reach on
-    the sparse path; not demonstrated end to end here."""
+    while ``gamma_d`` may be proved: Theorem 1's upper value is ``inf`` and the damping-weighted
+    bound stands, as in the old code (the first version of the registry lost this: ``NaN + inf``
+    made Theorem 1's upper value NaN and ``minimum`` propagated it)."""
     t = (1.0, 1e-12, 1.0, 1e-12, math.nan, math.inf, 0.5, 1e-12)
     assert old_cert(t, "damping_weighted").certified
-    assert not certificate_from_invariants(new_inv(t), "damping_weighted", RTOL).certified
+    assert certificate_from_invariants(new_inv(t), "damping_weighted", RTOL).certified
+    assert not certificate_from_invariants(new_inv(t), "shapiro", RTOL).certified
 
 
 def test_difference_nan_alpha() -> None:
-    """NaN ``alpha``: old said applicable, ratio NaN, inconclusive; new says ratio ``inf``,
-    margin ``-inf``, tolerance ``rtol``, "not certified" (decide masks it as not applicable,
-    but the Certificate is built with ``applicable=True``; see the xfail below)."""
+    """NaN ``alpha``: old said applicable, ratio NaN, inconclusive; new says not applicable
+    (ratio ``inf``, margin ``-inf``), as ``decide`` and the batch arrays do."""
     t = (math.nan, 1e-300, 1.0, 1e-16, 0.5, 1e-16, 0.5, 1e-16)
     for m in BUILTIN:
         old = old_cert(t, m)
         new = certificate_from_invariants(new_inv(t), m, RTOL)
         assert old.verdict == "inconclusive" and math.isnan(old.ratio)
-        assert new.verdict == "not certified" and new.ratio == math.inf
+        assert new.verdict == "not applicable" and new.ratio == math.inf
         assert not new.certified and not old.certified
 
 
 # --- pinned differences: bugs -----------------------------------------------------------------
-@pytest.mark.xfail(strict=True, raises=AssertionError, reason=(
-    "tolerance is NaN (documented: at least rtol) when the "
-    "damping-weighted ratio is inf but hi is finite (Theorem 1's bound): "
-    "1 - lo/ratio = 1 - inf/inf; np.maximum propagates NaN, the old Python max "
-    "ignored it"))
 @pytest.mark.parametrize("t", [
     (0.25, 1e-16, 1.7976931348623157e308, 2.0 ** -1074, 1e-300, 2.0 ** -1074, math.inf, 4.0),
     (2.2250738585072014e-308, 0.0, 4.0, 0.5, 1e-300, 1.0, 1e160, 1e-16),
@@ -431,11 +428,6 @@ NEGATIVE_INF_CASES = [  # (method, figures): the old code refused each, the new 
 ]
 
 
-@pytest.mark.xfail(strict=True, raises=AssertionError, reason=(
-    "safe_quotient dropped the old isfinite(num) guard: a "
-    "-inf figure or error gives hi = -inf, 'certified' (old: hi = inf). Not "
-    "reachable from System inputs (errors and norms are >= 0), but "
-    "certificate_from_invariants accepts any Invariants"))
 @pytest.mark.parametrize("method,t", NEGATIVE_INF_CASES)
 def test_negative_infinite_figures_are_not_certified(method: str, t: tuple) -> None:
     old = old_cert(t, method)
@@ -460,9 +452,10 @@ def test_new_certifies_what_old_did_not_only_with_negative_inputs() -> None:
 def _array_verdicts(rows: list[tuple[float, ...]]) -> dict[str, dict[str, np.ndarray]]:
     A = np.array(rows, dtype=np.float64).T
     with np.errstate(all="ignore"):
-        per = {c.name: decide(A[0], A[1], *c.interval(*A), RTOL) for c in criteria.criteria()}
-        via_batch = batch._verdicts(*A, RTOL)
-    for m in per:  # batch._verdicts is exactly this
+        per = {c.name: decide(A[0], A[1], *criteria.criterion_interval(c, *A), RTOL)
+               for c in criteria.criteria()}
+        via_batch = batch.batch_verdicts(*A, RTOL)
+    for m in per:  # batch.batch_verdicts is exactly this
         for k in ARRAY_FIELDS:
             np.testing.assert_array_equal(per[m][k], via_batch[m][k])
     return per
@@ -471,7 +464,7 @@ def _array_verdicts(rows: list[tuple[float, ...]]) -> dict[str, dict[str, np.nda
 def _compare_rows(rows: list[tuple[float, ...]]) -> tuple[list, list]:
     per = _array_verdicts(rows)
     names = tuple(per)
-    pick = batch._best(per, names)
+    pick = batch.best_index(per, names)
     field_diffs, best_diffs = [], []
     for i, t in enumerate(rows):
         certs = {m: certificate_from_invariants(new_inv(t), m, RTOL) for m in names}
@@ -497,28 +490,17 @@ def test_batch_equals_scalar_including_inf_nan_rows() -> None:
     assert [d for d in best_diffs if not nan_ratio[d[0]]] == []
 
 
-@pytest.mark.xfail(strict=True, raises=AssertionError, reason=(
-    "NaN alpha: certificate_from_invariants hard-codes "
-    "applicable=True (verdict 'not certified') where decide, and so "
-    "certify_batch's arrays, say not applicable ('not applicable')"))
 def test_batch_equals_scalar_nan_alpha() -> None:
     field_diffs, _ = _compare_rows([(math.nan, 1e-300, 1.0, 1e-16, 0.5, 1e-16, 0.5, 1e-16)])
     assert field_diffs == []
 
 
-@pytest.mark.xfail(strict=True, raises=AssertionError, reason=(
-    "a NaN ratio of the first criterion: best_of keeps it "
-    "(Python min with NaN keys), batch._best treats NaN as inf and picks the next"))
 def test_best_choice_with_nan_ratio() -> None:
     _, best_diffs = _compare_rows([(1e160, 1.0, 2.0 ** -1074, 1e-300, math.nan, -0.0, 1e160,
                                     1e200)])
     assert best_diffs == []
 
 
-@pytest.mark.xfail(strict=True, raises=AssertionError, reason=(
-    "ratio -inf (gamma_d = -inf): batch._best's "
-    "'all keys infinite' test np.isinf(key.min()) also fires for -inf and "
-    "returns the first member instead of the argmin"))
 def test_best_choice_with_negative_infinite_ratio() -> None:
     _, best_diffs = _compare_rows([(1e160, 1e300, 2.0, 0.25, 1.0, 1e16, -math.inf, 1e200)])
     assert best_diffs == []
@@ -808,20 +790,17 @@ def test_a_raising_criterion_leaves_no_trace(registry_guard) -> None:
 
 
 def test_result_made_before_a_registry_change(registry_guard) -> None:
-    """A BatchCertificates keeps its ``methods``; ``[i]`` recomputes from the live registry."""
+    """A BatchCertificates keeps its ``methods`` and the criteria themselves: ``[i]`` is
+    computed with the criteria the arrays came from, whatever the registry holds later."""
     systems = _family()
     res = ad.certify_batch(*batch.stack_systems(systems))
+    before = [res[i] for i in range(len(systems))]
     criteria.register(_scaled_theorem1(2.0, "toy_2x"))
     assert res.methods == BUILTIN and res[1].method in BUILTIN
     criteria.unregister("shapiro")
-    with pytest.raises(ad.ModelError):  # the stored method is gone: an error, not a wrong verdict
-        [res[i] for i in range(len(systems))]
+    assert [res[i] for i in range(len(systems))] == before
 
 
-@pytest.mark.xfail(strict=True, raises=AssertionError, reason=(
-    "a criterion replaced (register(..., replace=True)) after "
-    "certify_batch: result[i] is recomputed with the new criterion and disagrees "
-    "with the stored arrays of the same result"))
 def test_replaced_criterion_and_an_old_result(registry_guard) -> None:
     systems = _family()
     res = ad.certify_batch(*batch.stack_systems(systems), method="shapiro")
@@ -830,9 +809,6 @@ def test_replaced_criterion_and_an_old_result(registry_guard) -> None:
         assert res[i].certified == res.certified["shapiro"][i]
 
 
-@pytest.mark.xfail(strict=True, raises=ValueError, reason=(
-    "more than 64 registered criteria: "
-    "np.choose in batch._assemble takes at most 64 arrays"))
 def test_many_criteria(registry_guard) -> None:
     for j in range(64):
         criteria.register(_scaled_theorem1(2.0 + j, f"toy_{j}"))

@@ -41,7 +41,7 @@ from __future__ import annotations
 import math
 import numbers
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -51,6 +51,7 @@ from .criteria import (
     DEFAULT_RTOL,
     VERDICTS,
     Certificate,
+    Criterion,
     CriterionNames,
     InputUncertainty,
     Invariants,
@@ -58,6 +59,7 @@ from .criteria import (
     certificate_from_invariants,
     charge_input_error,
     criteria,
+    criterion_interval,
     decide,
     invariants,
 )
@@ -125,6 +127,9 @@ class BatchCertificates:
         ``certify_batch(..., invalid="mark")``).
     methods : tuple of str
         The criteria evaluated, in registry order (the keys of the dictionaries but ``"best"``).
+    evaluated : tuple of Criterion
+        The criteria themselves, so that ``result[i]`` uses the ones the arrays came from even
+        if the registry changes afterwards.
     """
 
     method: str
@@ -148,6 +153,7 @@ class BatchCertificates:
     best_code: np.ndarray
     status: np.ndarray
     methods: tuple[str, ...] = ()
+    evaluated: tuple[Criterion, ...] = field(default=(), repr=False, compare=False)
 
     def __len__(self) -> int:
         return int(self.alpha.shape[0])
@@ -193,10 +199,11 @@ class BatchCertificates:
         ``ModelError`` for an invalid item.
         """
         inv = self.invariants(i)
+        used = {c.name: c for c in self.evaluated} or {m: m for m in self.methods}
         if self.method == BEST:
-            return best_of({m: certificate_from_invariants(inv, m, self.rtol)
-                            for m in self.methods})
-        return certificate_from_invariants(inv, self.method, self.rtol)
+            return best_of({m: certificate_from_invariants(inv, c, self.rtol)
+                            for m, c in used.items()})
+        return certificate_from_invariants(inv, used.get(self.method, self.method), self.rtol)
 
     def to_dict(self) -> dict[str, Any]:
         """Plain-Python lists (floats may be NaN/inf; see ``asymdesign.files.dumps_json``)."""
@@ -584,17 +591,18 @@ def _symmetrize(key: str, A: np.ndarray, stacked: bool, offset: int = 0
 
 
 # ----------------------------------------------------------------------------- verdicts
-def _verdicts(a, da, b, db, g, dg, gd, dgd, rtol: float) -> dict[str, dict[str, np.ndarray]]:
-    """Every registered criterion's interval and the one verdict rule
-    (:func:`asymdesign.criteria.decide`) for every item: the per-system computation on arrays."""
+def batch_verdicts(a, da, b, db, g, dg, gd, dgd, rtol: float) -> dict[str, dict[str, np.ndarray]]:
+    """Every registered criterion's interval (:func:`asymdesign.criteria.evaluate`) and the one
+    verdict rule (:func:`asymdesign.criteria.decide`) for every item: the per-system computation
+    on arrays. Under ``np.errstate(all="ignore")``."""
     out = {}
     for criterion in criteria():
-        ratio, lo, hi, margin = criterion.interval(a, da, b, db, g, dg, gd, dgd)
+        ratio, lo, hi, margin = criterion_interval(criterion, a, da, b, db, g, dg, gd, dgd)
         out[criterion.name] = decide(a, da, ratio, lo, hi, margin, rtol)
     return out
 
 
-def _best(per: dict[str, dict[str, np.ndarray]], names: tuple[str, ...]) -> np.ndarray:
+def best_index(per: dict[str, dict[str, np.ndarray]], names: tuple[str, ...]) -> np.ndarray:
     """Index of the winner of ``"best"`` per item, as :func:`asymdesign.criteria.best_of`:
     certified before not, then the smallest ratio, ties to the earlier criterion."""
     certified = np.stack([per[m]["certified"] for m in names])
@@ -604,7 +612,7 @@ def _best(per: dict[str, dict[str, np.ndarray]], names: tuple[str, ...]) -> np.n
     first_member = np.argmax(group, axis=0)
     pick = np.argmin(key, axis=0)
     # argmin of all-inf keys is 0: take the first member of the class instead
-    return np.where(np.isinf(key.min(axis=0)), first_member, pick)
+    return np.where(key.min(axis=0) == np.inf, first_member, pick)
 
 
 _FIELDS = ("ratio", "margin", "certified", "inconclusive", "applicable", "tolerance",
@@ -621,14 +629,16 @@ def _assemble(fig: dict[str, np.ndarray], status: np.ndarray, n: int, rtol: floa
     with np.errstate(all="ignore"):
         for a in range(0, N, _BLOCK) if N else [0]:  # in blocks: cache-friendly
             f = {k: v[a:a + _BLOCK] for k, v in fig.items()}
-            blocks.append(_verdicts(f["alpha"], f["err_alpha"], f["beta"], f["err_beta"],
+            blocks.append(batch_verdicts(f["alpha"], f["err_alpha"], f["beta"], f["err_beta"],
                                     f["gamma"], f["err_gamma"], f["gamma_d"], f["err_gamma_d"],
                                     rtol))
     names = tuple(per_name for per_name in blocks[0])
+    evaluated = tuple(c for c in criteria() if c.name in names)
     per = {m: {k: np.concatenate([blk[m][k] for blk in blocks]) for k in _FIELDS}
            for m in names}
-    pick = _best(per, names)
-    per[BEST] = {k: np.choose(pick, [per[m][k] for m in names]) for k in _FIELDS}
+    pick = best_index(per, names)
+    per[BEST] = {k: np.take_along_axis(np.stack([per[m][k] for m in names]), pick[None], 0)[0]
+                 for k in _FIELDS}
     best = pick.astype(np.int8)
     best[bad] = -1
     for m in (*names, BEST):
@@ -647,7 +657,7 @@ def _assemble(fig: dict[str, np.ndarray], status: np.ndarray, n: int, rtol: floa
         **{k: fig[k] for k in ("alpha", "beta", "gamma", "gamma_d", "err_alpha", "err_beta",
                                "err_gamma", "err_gamma_d")},
         **{k: {m: per[m][k] for m in (*names, BEST)} for k in _FIELDS},
-        best_code=best, status=status, methods=names,
+        best_code=best, status=status, methods=names, evaluated=evaluated,
     )
 
 

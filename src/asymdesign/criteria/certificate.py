@@ -20,7 +20,16 @@ from ..display import render
 from ..errors import ModelError
 from ..system import System
 from .invariants import InputUncertainty, Invariants, invariants
-from .registry import BEST, CriterionNames, check_method, decide, get, names
+from .registry import (
+    BEST,
+    Criterion,
+    CriterionNames,
+    check_method,
+    criterion_interval,
+    decide,
+    get,
+    names,
+)
 
 __all__ = ["DEFAULT_RTOL", "METHODS", "Certificate", "best_of", "certificate_from_invariants",
            "certificates", "certify", "min_damping_scale"]
@@ -99,16 +108,19 @@ class Certificate:
 
 
 
-def certificate_from_invariants(inv: Invariants, method: str, rtol: float) -> Certificate:
-    """The :class:`Certificate` of criterion ``method`` on the figures ``inv``.
+def certificate_from_invariants(inv: Invariants, method: str | Criterion,
+                                rtol: float) -> Certificate:
+    """The :class:`Certificate` of criterion ``method`` (a name or a :class:`Criterion`) on the
+    figures ``inv``.
 
     The same computation as the batched path (:func:`asymdesign.certify_batch`): the
     criterion's ``interval`` and :func:`~asymdesign.criteria.registry.decide` on the figures,
     so the batch's ``result[i]`` equals this bit for bit.
     """
-    criterion = get(method)
+    criterion = method if isinstance(method, Criterion) else get(method)
+    method = criterion.name
     figures = {"alpha": inv.alpha, "beta": inv.beta, "gamma": inv.gamma, "gamma_d": inv.gamma_d}
-    if inv.alpha <= 0.0:
+    if not inv.alpha > 0.0:  # NaN too: as decide (and the batch) say
         zero = inv.alpha + inv.err_alpha > 0.0
         reason = (f"alpha = {inv.alpha:.3g} is zero within rounding (Ks may be singular)" if zero
                   else f"Ks is not positive definite (alpha = {inv.alpha:.3g})")
@@ -119,7 +131,7 @@ def certificate_from_invariants(inv: Invariants, method: str, rtol: float) -> Ce
     args = (np.float64(x) for x in (inv.alpha, inv.err_alpha, inv.beta, inv.err_beta, inv.gamma,
                                     inv.err_gamma, inv.gamma_d, inv.err_gamma_d))
     with np.errstate(all="ignore"):
-        ratio, lo, hi, margin = criterion.interval(*args)
+        ratio, lo, hi, margin = criterion_interval(criterion, *args)
         v = decide(np.float64(inv.alpha), inv.err_alpha, ratio, lo, hi, margin, rtol)
     ratio, band, hi = float(v["ratio"]), float(v["tolerance"]), float(hi)
     certified, refuted = bool(v["certified"]), bool(v["refuted"])
@@ -151,8 +163,10 @@ def certificates(system: System, *, rtol: float = DEFAULT_RTOL,
 
 
 def best_of(certs: dict[str, Certificate]) -> Certificate:
-    """The strongest certificate: certified before not, then the smallest ratio."""
-    return min(certs.values(), key=lambda c: (not c.certified, c.ratio))
+    """The strongest certificate: certified before not, then the smallest ratio (a NaN ratio
+    counts as ``inf``); ties go to the earlier criterion (as ``certify_batch``)."""
+    return min(certs.values(),
+               key=lambda c: (not c.certified, math.inf if math.isnan(c.ratio) else c.ratio))
 
 
 def certify(system: System, method: str = "best", *, rtol: float = DEFAULT_RTOL,

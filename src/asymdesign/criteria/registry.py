@@ -30,11 +30,11 @@ from typing import Any
 import numpy as np
 
 from ..errors import ModelError
-from .rounding import RATIO_ROUNDING, maximum, where
+from .rounding import RATIO_ROUNDING, fmax, proved_figures, where
 
 __all__ = ["BEST", "VERDICTS", "VERDICTS_BY_STRENGTH", "Criterion", "CriterionNames",
-           "check_method", "criteria", "decide", "get", "labels", "names", "register",
-           "unregister"]
+           "check_method", "criteria", "criterion_interval", "decide", "get", "labels", "names",
+           "register", "unregister"]
 
 #: The pseudo-method that asks for every criterion and reports the strongest.
 BEST = "best"
@@ -209,6 +209,14 @@ class CriterionNames(Sequence[str]):
         return repr(self._names())
 
 
+def criterion_interval(criterion: Criterion, a: Any, da: Any, b: Any, db: Any, g: Any, dg: Any,
+                       gd: Any, dgd: Any) -> Interval:
+    """``criterion.interval`` on the figures made safe by
+    :func:`~asymdesign.criteria.rounding.proved_figures` (negative or NaN errors and norms are no
+    bounds). Every path calls the criteria through this. Under ``np.errstate(all="ignore")``."""
+    return criterion.interval(*proved_figures(a, da, b, db, g, dg, gd, dgd))
+
+
 def decide(alpha: Any, err_alpha: Any, ratio: Any, lo: Any, hi: Any, margin: Any,
            rtol: float) -> dict[str, np.ndarray]:
     """The verdict rule shared by every criterion and every path (arrays).
@@ -224,7 +232,7 @@ def decide(alpha: Any, err_alpha: Any, ratio: Any, lo: Any, hi: Any, margin: Any
     applicable = alpha > 0.0
     finite_hi = hi < inf  # hi >= 0 (False for NaN)
     band = where((ratio > 0) & finite_hi,
-                    maximum(maximum(rtol, hi / ratio - 1.0), 1.0 - lo / ratio),
+                    fmax(fmax(rtol, hi / ratio - 1.0), 1.0 - lo / ratio),
                     where(finite_hi, rtol, inf))
     certified = hi * (1.0 + rtol + RATIO_ROUNDING) < 1.0
     refuted = lo * (1.0 - rtol) > 1.0

@@ -26,7 +26,8 @@ from ..rigorous import UNDERFLOW_FLOOR
 
 __all__ = ["EPS", "RATIO_ROUNDING", "SAFETY", "SUBNORMAL", "TINY", "balance_exponent",
            "balance_figures", "balanced_pair", "charge_input_error", "figure_error",
-           "figure_errors", "ldexp", "maximum", "minimum", "safe_quotient", "sqrt", "where"]
+           "figure_errors", "fmax", "ldexp", "maximum", "minimum", "proved_figures",
+           "safe_quotient", "sqrt", "where"]
 
 #: Safety factor on the LAPACK-style error estimates.
 SAFETY = 8.0
@@ -38,6 +39,7 @@ TINY = float(np.finfo(np.float64).tiny)
 SUBNORMAL = 2.0 ** -1074
 #: Relative rounding of the few operations that form a ratio bound from the figures.
 RATIO_ROUNDING = 16.0 * EPS
+INF = np.float64(np.inf)
 
 
 def figure_error(n: int, cond: Any, a_norm: Any, b_norm: Any, value: Any, c_norm: Any,
@@ -140,6 +142,30 @@ def ldexp(x: Any, e: Any) -> Any:
     return np.ldexp(x, e)
 
 
+def fmax(x: Any, y: Any) -> Any:
+    """``np.fmax``: the larger, ignoring a NaN (NaN only if both are NaN)."""
+    if isinstance(x, _SCALARS) and isinstance(y, _SCALARS):
+        if y != y:
+            return x
+        return x if (x >= y or y != y) else y
+    return np.fmax(x, y)
+
+
+def proved_figures(a: Any, da: Any, b: Any, db: Any, g: Any, dg: Any, gd: Any,
+                   dgd: Any) -> tuple[Any, ...]:
+    """The figures as a criterion's ``interval`` may take them: an error that is negative or
+    NaN is no bound (``inf``), and so is a norm ``gamma``/``gamma_d`` that is negative or NaN
+    (the norm becomes ``inf``). The error model never produces these; this keeps a verdict
+    from hand-made or corrupted figures sound."""
+    def err(e: Any) -> Any:
+        return where(e >= 0.0, e, INF)
+
+    def norm(x: Any) -> Any:
+        return where(x >= 0.0, x, INF)
+
+    return a, err(da), b, err(db), norm(g), err(dg), norm(gd), err(dgd)
+
+
 def maximum(x: Any, y: Any) -> Any:
     """``np.maximum`` (NaN if either is NaN)."""
     if isinstance(x, _SCALARS) and isinstance(y, _SCALARS):
@@ -206,9 +232,10 @@ def balance_figures(t: Any, alpha: Any, err_alpha: Any, beta: Any, err_beta: Any
 
 
 def safe_quotient(num: Any, den: Any) -> Any:
-    """``num / den`` as an upper bound (``num >= 0``): infinite unless ``den`` is finite and
-    positive. Call under ``np.errstate(all="ignore")``."""
-    ok = (den > 0.0) & (den < np.inf)
+    """``num / den`` as an upper bound: infinite unless ``num`` is finite and ``den`` finite
+    and positive (a NaN or infinite numerator is no bound). Call under
+    ``np.errstate(all="ignore")``."""
+    ok = (den > 0.0) & (den < np.inf) & (num > -np.inf) & (num < np.inf)
     if isinstance(ok, _BOOLS):
         return num / den if ok else np.float64(np.inf)
     return np.where(ok, num / den, np.inf)
