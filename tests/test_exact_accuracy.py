@@ -319,7 +319,7 @@ def test_estimate_fields_and_unpacking():
     assert 0 < est.backward_error < 1e-15 and 0.5 < est.condition < 100
     d = est.to_dict()
     assert d["verdict"] == "stable" and d["eigenvalue"] == [a, est.eigenvalue.imag]
-    with pytest.raises(ValueError, match="unknown method"):
+    with pytest.raises(ValueError, match="unknown algorithm"):
         abscissa_with_error(s, "qr")
 
 

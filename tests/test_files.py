@@ -173,3 +173,15 @@ def test_system_errors_name_the_matrix_line(tmp_path: Path) -> None:
     path = _write(tmp_path, SWEEP.replace('M = [[1, 0], [0, 2]]', 'M = [[1, 1], [0, 2]]'))
     with pytest.raises(ModelError, match=r"system\.M \(line 4\): M "):
         load_sweep_study(path)
+
+
+def test_cli_shows_the_deprecated_range_as_one_warning_line(tmp_path: Path, capsys) -> None:
+    """The command line shows the file-format deprecation as ``asymdesign: warning: ...`` (one
+    line, no library source location) and goes on."""
+    from asymdesign.cli import main
+
+    old = _write(tmp_path, SWEEP + 's = { start = 0, stop = "pi", num = 3 }\n', "old.toml")
+    assert main(["sweep", str(old)]) == 0
+    err = capsys.readouterr().err
+    assert err.splitlines() == ["asymdesign: warning: sweep.s: the range keys start and stop are "
+                                "deprecated; write { min = ..., max = ..., num = ... }"]

@@ -395,7 +395,7 @@ def test_cli_subprocess_run(tmp_path: Path) -> None:
     assert "Traceback" not in proc.stderr and "sweep" in proc.stderr  # the progress bar
     with open(csv_path, newline="", encoding="utf-8") as fh:
         assert sum(1 for _ in csv.DictReader(fh)) == 81 * 4
-    bad = write(tmp_path, "s = { start = 0, stop = 1, num = -1 }\n", "bad.toml")
+    bad = write(tmp_path, "s = { min = 0, max = 1, num = -1 }\n", "bad.toml")
     proc = subprocess.run([sys.executable, "-m", "asymdesign", "sweep", str(bad)],
                           capture_output=True, text=True, env=subprocess_env(), timeout=120,
                           check=False)

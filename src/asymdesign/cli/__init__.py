@@ -50,6 +50,7 @@ from __future__ import annotations
 
 import os
 import sys
+import warnings
 from collections.abc import Sequence
 
 from .commands import COMMANDS
@@ -59,6 +60,7 @@ from .common import (
     EXIT_CERTIFIED,
     EXIT_INVALID,
     EXIT_NOT_CERTIFIED,
+    PROG,
 )
 from .parser import add_study_parser, build_parser
 
@@ -98,12 +100,26 @@ def main(argv: Sequence[str] | None = None) -> int:
         return code if isinstance(code, int) else (0 if code is None else EXIT_INVALID)
     command = COMMANDS[args.command]
     try:
-        code = command(args)
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("default")
+            code = command(args)
         sys.stdout.flush()
+        if code != EXIT_INVALID:  # an invalid input gets its one error line, nothing else
+            for w in caught:
+                if not issubclass(w.category, (DeprecationWarning, PendingDeprecationWarning)):
+                    _warning_line(w.message)
     except BrokenPipeError:  # e.g. `asymdesign demo | head`: the reader went away
         _silence_stdout()
         return EXIT_BROKEN_PIPE
     return code
+
+
+def _warning_line(message: Warning | str) -> None:
+    """A warning meant for the user (not a developer's ``DeprecationWarning``; e.g. the
+    ``FutureWarning`` of a deprecated file syntax) as one line on stderr after the output:
+    ``asymdesign: warning: <message>``, without the source location of the library."""
+    text = " ".join(str(message).split())
+    print(f"{PROG}: warning: {text}", file=sys.stderr)
 
 
 def study_main(argv: Sequence[str] | None = None) -> int:
