@@ -1,6 +1,7 @@
 """Grasps and fixtures (DESIGN.md section 6): frictional contact laws whose stiffness is
 asymmetric (Hertz–Walton), planar grasps, the wedge study, preload synthesis and time-domain
-validation. TOML grasp files: :mod:`asymdesign.grasp.study`."""
+validation. Object and finger geometry: :mod:`asymdesign.grasp.geometry`; equilibrium and
+linearization: :mod:`asymdesign.grasp.planar`; TOML grasp files: :mod:`asymdesign.grasp.study`."""
 
 from .contact import (
     MATERIALS,
@@ -15,14 +16,11 @@ from .contact import (
     effective_radius,
     effective_shear_modulus,
 )
+from .geometry import Arc, FingerContact, GraspObject, Segment
 from .planar import (
-    Arc,
     ContactState,
-    FingerContact,
     ForceClosure,
-    GraspObject,
     PlanarGrasp,
-    Segment,
     build_grasp,
     force_closure,
     preload_wrench_function,

@@ -24,7 +24,8 @@ from ..errors import ModelError
 from ..exact import spectral_abscissa
 from ..scan import ScaleLimit, scan_limit
 from ..system import System
-from .planar import FingerContact, PlanarGrasp, build_grasp
+from .geometry import FingerContact
+from .planar import PlanarGrasp, build_grasp
 from .source import GraspBuilder, GraspSource, check_method, grasp_source, normal_force
 
 __all__ = ["KINDS", "PreloadResult", "ScaleLimit", "max_preload", "scale_preload"]

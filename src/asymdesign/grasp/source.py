@@ -16,7 +16,8 @@ import numpy as np
 from ..criteria import METHODS
 from ..errors import ModelError
 from .contact import HertzLinearContact, HertzWaltonContact, LinearContact
-from .planar import Arc, FingerContact, GraspObject, PlanarGrasp, Segment
+from .geometry import Arc, FingerContact, GraspObject, Segment
+from .planar import PlanarGrasp
 
 __all__ = ["GraspBuilder", "GraspSource", "check_method", "grasp_setup", "grasp_source",
            "normal_force"]

@@ -77,7 +77,8 @@ from .contact import (
     effective_radius,
     effective_shear_modulus,
 )
-from .planar import Arc, FingerContact, GraspObject, PlanarGrasp, Segment, build_grasp
+from .geometry import Arc, FingerContact, GraspObject, Segment
+from .planar import PlanarGrasp, build_grasp
 
 __all__ = ["GraspAnalysis", "GraspStudy", "load_grasp_study", "run_grasp_study"]
 

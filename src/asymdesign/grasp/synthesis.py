@@ -81,7 +81,8 @@ from ..errors import ModelError
 from ..exact import spectral_abscissa
 from ..scan import ScaleLimit
 from ..system import System
-from .planar import FingerContact, GraspObject, PlanarGrasp, build_grasp, preload_wrench_function
+from .geometry import FingerContact, GraspObject
+from .planar import PlanarGrasp, build_grasp, preload_wrench_function
 from .preload import KINDS, PreloadResult, max_preload, scale_preload
 from .source import GraspBuilder, GraspSource, check_method, grasp_setup, grasp_source, normal_force
 

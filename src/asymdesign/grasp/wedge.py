@@ -66,7 +66,8 @@ from ..criteria import certificates
 from ..errors import ModelError
 from ..exact import spectral_abscissa, stability_boundary
 from ..system import System
-from .planar import FingerContact, GraspObject, PlanarGrasp, Segment, build_grasp
+from .geometry import FingerContact, GraspObject, Segment
+from .planar import PlanarGrasp, build_grasp
 
 __all__ = [
     "DEFAULTS",
