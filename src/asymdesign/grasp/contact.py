@@ -58,6 +58,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import ModelError
+from .geometry import finite_number
 
 __all__ = [
     "ABS",
@@ -126,16 +127,6 @@ def _friction(mu: Any) -> float:
     return v
 
 
-def _scalar(name: str, value: Any) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ModelError(f"{name} must be a real number (got {value!r})") from None
-    if not math.isfinite(v):
-        raise ModelError(f"{name} must be finite (got {v})")
-    return v
-
-
 def _numeric(name: str, value: Any) -> float | np.ndarray:
     """A finite float (scalar input) or float array, else ``ModelError``."""
     try:
@@ -172,7 +163,7 @@ class Material:
     def __post_init__(self) -> None:
         label = f" of {self.name}" if self.name else ""
         object.__setattr__(self, "E", _positive(f"Young's modulus E{label}", self.E))
-        nu = _scalar(f"Poisson's ratio nu{label}", self.nu)
+        nu = finite_number(f"Poisson's ratio nu{label}", self.nu)
         if not -1.0 < nu < 0.5:
             raise ModelError(f"Poisson's ratio nu{label} must satisfy -1 < nu < 0.5 (got {nu:g})")
         object.__setattr__(self, "nu", nu)
@@ -399,8 +390,8 @@ class ContactLaw(ABC):
         -------
         numpy.ndarray, shape (2, 2)
         """
-        dn_f = _scalar("normal approach dn", dn)
-        dt_f = _scalar("tangential displacement dt", dt)
+        dn_f = finite_number("normal approach dn", dn)
+        dt_f = finite_number("tangential displacement dt", dt)
         if check:
             self.check(dn_f, dt_f)
         elif dn_f <= 0:
@@ -415,8 +406,8 @@ class ContactLaw(ABC):
 
     def validity(self, dn: float, dt: float) -> ContactValidity:
         """Classify a scalar state: in contact, sticking, and the friction utilization."""
-        dn_f = _scalar("normal approach dn", dn)
-        dt_f = _scalar("tangential displacement dt", dt)
+        dn_f = finite_number("normal approach dn", dn)
+        dt_f = finite_number("tangential displacement dt", dt)
         if dn_f <= 0:
             return ContactValidity(dn_f, dt_f, 0.0, 0.0, self.mu, False, False, math.nan)
         fn = float(self.normal_force(dn_f))
@@ -446,8 +437,8 @@ class ContactLaw(ABC):
 
         ``dt = ratio * fn(dn) / kt(dn)``; ``|ratio| <= mu`` is required (else the contact slips).
         """
-        dn_f = _scalar("normal approach dn", dn)
-        r = _scalar("force ratio ft/fn", ratio)
+        dn_f = finite_number("normal approach dn", dn)
+        r = finite_number("force ratio ft/fn", ratio)
         if dn_f <= 0:
             raise ModelError(self._no_contact_message(dn_f))
         if abs(r) > self.mu:
@@ -475,7 +466,7 @@ class ContactLaw(ABC):
 
     @staticmethod
     def _force_target(fn: float) -> float:
-        v = _scalar("normal force fn", fn)
+        v = finite_number("normal force fn", fn)
         if v <= 0:
             raise ModelError(f"normal force fn must be positive for a closed contact (got {v:g})")
         return v
