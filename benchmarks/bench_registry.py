@@ -49,9 +49,10 @@ def median_time(fn, inner):
     return statistics.median(runs)
 
 rng = np.random.default_rng(20261218)
-def spd(n):
+def spd(n):  # exactly symmetric (a skew part in M or Kd sends an item to the per-system path)
     Q = np.linalg.qr(rng.standard_normal((n, n)))[0]
-    return Q @ np.diag(10.0 ** rng.uniform(-1, 1, n)) @ Q.T
+    A = Q @ np.diag(10.0 ** rng.uniform(-1, 1, n)) @ Q.T
+    return 0.5 * (A + A.T)
 def system(n):
     S = rng.standard_normal((n, n))
     return ad.System(spd(n), spd(n), spd(n) + 0.01 * (S - S.T))

@@ -256,10 +256,11 @@ def general_figures(mats: dict[str, np.ndarray], n: int, abscissa: bool):
         ka_w = _skew_soa(_congruence_soa(Ls, Ka))
         ka_r = _skew_soa(_congruence_soa(Rs, Ka))
         gamma, gamma_d = skew_norm(_aos(ka_w)), skew_norm(_aos(ka_r))
-        fro_a, fro_ar = frobenius_norm(_aos(ka_w)), frobenius_norm(_aos(ka_r))
+        fro_a, fro_ar = frobenius_norm(ka_w, soa=True), frobenius_norm(ka_r, soa=True)
     fig = figure_errors(n, alpha, beta, gamma, gamma_d, m_inv, d_inv,
-                  one_norm(_aos(Ms)), one_norm(_aos(Kds)), one_norm(_aos(Ks)), one_norm(_aos(Ka)),
-                  frobenius_norm(_aos(ks_w)), frobenius_norm(_aos(kd_w)), fro_a, fro_ar)
+                  one_norm(Ms, soa=True), one_norm(Kds, soa=True), one_norm(Ks, soa=True),
+                  one_norm(Ka, soa=True),
+                  frobenius_norm(ks_w, soa=True), frobenius_norm(kd_w, soa=True), fro_a, fro_ar)
     fig.update(ok_M=okM, ok_Kd=okD, redo=redo)
     if not abscissa:
         return fig, None, None

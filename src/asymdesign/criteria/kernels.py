@@ -11,17 +11,22 @@ __all__ = ["eigvalsh", "frobenius_norm", "lambda_min", "one_norm", "skew_norm"]
 _SUBSET_MIN_N = 65  # from this size one extreme eigenvalue by LAPACK's subset driver
 
 
-def one_norm(A: np.ndarray) -> np.ndarray:
-    """1-norm (largest column sum) of a matrix or of each matrix of a stack."""
+def one_norm(A: np.ndarray, *, soa: bool = False) -> np.ndarray:
+    """1-norm (largest column sum) of a matrix or of each matrix of a stack: ``(..., n, n)``,
+    or with ``soa=True`` a structure-of-arrays stack ``(n, n, N)`` (reduced in its own layout,
+    which is several times faster than through a strided view)."""
     A = np.asarray(A)
+    if soa:
+        return np.abs(A).sum(axis=0).max(axis=0)
     if A.size == 0:
         return np.zeros(A.shape[:-2])
     return np.abs(A).sum(axis=-2).max(axis=-1)
 
 
-def frobenius_norm(A: np.ndarray) -> np.ndarray:
-    """Frobenius norm of a matrix or of each matrix of a stack."""
-    return np.sqrt(np.sum(A * A, axis=(-2, -1)))
+def frobenius_norm(A: np.ndarray, *, soa: bool = False) -> np.ndarray:
+    """Frobenius norm of a matrix or of each matrix of a stack (``soa`` as for
+    :func:`one_norm`)."""
+    return np.sqrt(np.sum(A * A, axis=(0, 1) if soa else (-2, -1)))
 
 
 def eigvalsh(A: np.ndarray) -> np.ndarray:
