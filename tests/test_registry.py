@@ -48,6 +48,9 @@ def test_builtin_registry_order_and_labels() -> None:
     assert tuple(ad.METHODS) == criteria.names()
     assert criteria.get("shapiro").label == "Theorem 1 (shapiro)"
     assert criteria.labels()["best"] == "best"
+    d = criteria.get("damping_weighted").to_dict()
+    assert d["condition"] == "gamma_d < sqrt(alpha)" and d["closed_form"] is True
+    assert TOY.to_dict()["closed_form"] is False and not TOY.inverse_in_damping
     with pytest.raises(ad.ModelError, match="unknown method 'nope'"):
         criteria.get("nope")
     with pytest.raises(ValueError, match="already registered"):
@@ -169,3 +172,10 @@ def test_renamed_keywords_still_work_with_a_warning() -> None:
         assert ad.exact.is_stable(s, method="pencil") == ad.exact.is_stable(s)
     with pytest.warns(DeprecationWarning, match="use path="):
         assert ad.invariants(s, solver="dense") == ad.invariants(s, path="dense")
+
+
+def test_min_damping_scale_needs_a_criterion_that_scales_like_one_over_d(toy) -> None:
+    s = examples.two_dof(0.1)
+    assert ad.min_damping_scale(s, "shapiro") == ad.certify(s, "shapiro").ratio
+    with pytest.raises(ad.ModelError, match="does not scale like 1/d"):
+        ad.min_damping_scale(s, "toy_double")

@@ -101,6 +101,14 @@ class Criterion:
     closed_form: Callable[[Any], tuple[Any, str]] | None = None
     inverse_in_damping: bool = False
 
+    def to_dict(self) -> dict[str, Any]:
+        """The descriptive fields (the functions are left out)."""
+        return {"name": self.name, "label": self.label, "short_label": self.short_label,
+                "condition": self.condition, "ratio_text": self.ratio_text,
+                "title_tex": self.title_tex, "source": self.source, "color": self.color,
+                "closed_form": self.closed_form is not None,
+                "inverse_in_damping": self.inverse_in_damping}
+
     def __post_init__(self) -> None:
         if not (isinstance(self.name, str) and self.name.isidentifier()
                 and self.name != BEST):
