@@ -348,10 +348,10 @@ def test_cli_bad_grids_exit_2_naming_key_and_line(
 
 
 @pytest.mark.parametrize(("option", "fragment"), [
-    ("s=0:1", "--grid 's=0:1': expected NAME=START:STOP:NUM"),
+    ("s=0:1", "--grid 's=0:1': expected NAME=MIN:MAX:NUM"),
     ("x=0:1:3", "--grid x: unknown parameter (declared: s, d)"),
     ("s=0:1:0", "--grid s: NUM must be a positive integer"),
-    ("s=0:inf:3", "--grid s: START and STOP must be finite"),
+    ("s=0:inf:3", "--grid s: MIN and MAX must be finite"),
 ])
 def test_cli_bad_grid_options(tmp_path: Path, capsys: pytest.CaptureFixture[str], option: str,
                               fragment: str) -> None:

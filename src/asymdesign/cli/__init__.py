@@ -26,7 +26,7 @@ Subcommands
     Build a grasp described in TOML/JSON (:mod:`asymdesign.grasp.study`): equilibrium, ``M``,
     ``Kd``, ``Kp``, force closure, friction utilization, the certificates and the exact spectral
     abscissa. Exit status 0 on success (whatever the verdicts), 2 for invalid input.
-``asymdesign sweep STUDY [--grid NAME=START:STOP:NUM ...] [--csv OUT.csv] [--json] [--exact]
+``asymdesign sweep STUDY [--grid NAME=MIN:MAX:NUM ...] [--csv OUT.csv] [--json] [--exact]
 [--method M] [--scheduler ADDRESS] [--chunk-size N] [--progress | --quiet]``
     Certify a parametric study (:func:`asymdesign.sweep.load_sweep_study`: a derivation study
     with an optional ``[sweep]`` grid table) on every point of a Cartesian grid, batched

@@ -152,7 +152,7 @@ def _grasp_wedge(args: argparse.Namespace) -> int:
 
 
 def _grid_option(text: str, declared: Sequence[str]):
-    """``NAME=START:STOP:NUM`` (np.linspace) or ``NAME=VALUE`` of ``--grid``."""
+    """``NAME=MIN:MAX:NUM`` (np.linspace) or ``NAME=VALUE`` of ``--grid``."""
     from ..files import parse_range_option
 
     name, rng = parse_range_option(text, declared)
@@ -175,7 +175,7 @@ def sweep(args: argparse.Namespace) -> int:
         if missing:
             raise ModelError(f"{args.file}: no grid for parameter(s) {', '.join(missing)}: give "
                              "them in [sweep] (e.g. s = { min = 0, max = 1, num = 11 }) or "
-                             "with --grid NAME=START:STOP:NUM")
+                             "with --grid NAME=MIN:MAX:NUM")
         method = args.method or study.method
         exact = study.exact if args.exact is None else args.exact
         result = run_sweep(study.system, grid, method=method, exact=exact,

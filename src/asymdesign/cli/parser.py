@@ -127,7 +127,7 @@ def build_parser() -> argparse.ArgumentParser:
         epilog="exit status: 0 on success (whatever the verdicts), 2 for invalid input or usage",
     )
     sw.add_argument("file", metavar="STUDY", help="study file (.toml or .json)")
-    sw.add_argument("--grid", action="append", default=[], metavar="NAME=START:STOP:NUM",
+    sw.add_argument("--grid", action="append", default=[], metavar="NAME=MIN:MAX:NUM",
                     help="grid axis np.linspace(START, STOP, NUM) (or NAME=VALUE for one value); "
                     "repeatable; replaces the file's axis of that name")
     sw.add_argument("--csv", metavar="OUT.csv", default=None, help="write every grid point")

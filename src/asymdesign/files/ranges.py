@@ -158,7 +158,7 @@ def parse_range_option(text: str, declared: Sequence[str], *,
     """
     name, sep, spec = text.partition("=")
     name = name.strip()
-    usage = f"{option} {text!r}: expected NAME=START:STOP:NUM or NAME=VALUE"
+    usage = f"{option} {text!r}: expected NAME=MIN:MAX:NUM or NAME=VALUE"
     if not sep or not name:
         raise ModelError(usage)
     if name not in declared:
@@ -175,7 +175,7 @@ def parse_range_option(text: str, declared: Sequence[str], *,
     except ValueError:
         raise ModelError(usage) from None
     if not (math.isfinite(lo) and math.isfinite(hi)):
-        raise ModelError(f"{option} {name}: START and STOP must be finite")
+        raise ModelError(f"{option} {name}: MIN and MAX must be finite")
     if num < 1:
         raise ModelError(f"{option} {name}: NUM must be a positive integer (got {num})")
     return name, Range(lo, hi, num, lo, hi)
