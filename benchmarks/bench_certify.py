@@ -6,7 +6,8 @@ damping-weighted admissible size, so the system is certified and stable) and, in
 the script times
 
 * ``certify(system, "best")`` and ``certify(system, "shapiro")``: the certificates;
-* ``spectral_abscissa(system, "pencil")``: QZ on the 2n x 2n pencil (DESIGN.md 3);
+* ``spectral_abscissa(system, "pencil")``: QZ on the 2n x 2n pencil
+  (docs/theory.md, "Exact references");
 * ``spectral_abscissa(system, "whitened")``: QR on the mass-whitened 2n x 2n companion matrix;
 * ``numpy.linalg.eigvals(F)`` with ``F = [[0, I], [-M^{-1} Kp, -M^{-1} Kd]]`` formed by
   ``scipy.linalg.cho_solve`` (the "usual tool"; the time includes forming ``F``).

@@ -1,4 +1,5 @@
-"""The two-finger wedge grasp (DESIGN.md 6): how far can the head angle phi go?
+"""The two-finger wedge grasp (docs/theory.md, "Grasps and fixtures"): how far can the head angle
+phi go?
 
 Two rubber-padded fingertips squeeze an aluminium wedge along a vertical line; the force at the
 inclined flank leans ``phi`` from its normal, so the Hertz–Walton contact stiffness (and ``Kp``)

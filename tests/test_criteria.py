@@ -39,7 +39,7 @@ def test_two_dof_closed_forms(pos, ks_frac, ka):
     alpha = ((k1 * k2 - ks**2) / (m1 * m2)) / (half_sum + math.sqrt(disc))
     beta = min(d1 / m1, d2 / m2)
     ka = 0.5 * (s.Kp[0, 1] - s.Kp[1, 0])  # the skew part as stored (ks +- ka rounds ka)
-    gamma = abs(ka) / math.sqrt(m1 * m2)  # DESIGN.md 4: |k_a| / sqrt(det M)
+    gamma = abs(ka) / math.sqrt(m1 * m2)  # docs/theory.md, "Closed forms": |k_a| / sqrt(det M)
     gamma_d = abs(ka) / math.sqrt(d1 * d2)  # rho(Kd^{-1} Ka) for a 2x2 skew part
     inv = ad.invariants(s)
     assert inv.alpha == pytest.approx(alpha, rel=1e-9, abs=1e-12)
@@ -117,7 +117,8 @@ def test_min_damping_scale(method):
 
 
 def test_damping_weighted_sharper_on_random_systems():
-    """DESIGN.md 2.2: the damping-weighted bound certifies noticeably more stable systems."""
+    """docs/theory.md, "Certificates": the damping-weighted bound certifies noticeably more stable
+    systems."""
     rng = np.random.default_rng(5)
     n_sh = n_dw = 0
     for _ in range(500):

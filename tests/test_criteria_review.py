@@ -169,11 +169,11 @@ def _damping_weighted_interval(inv: Invariants) -> tuple[float, float, float, fl
     """``gamma_d/sqrt(alpha)``, its worst-case lower and upper values and the margin
     ``sqrt(alpha) - gamma_d`` (system units), evaluated on balanced figures.
 
-    Since ``gamma_d <= gamma/beta`` (docs/theory.md), Theorem 1's upper value is an upper value
-    here too; taking the smaller keeps "damping_weighted certifies whatever shapiro certifies"
-    true under rounding as well. The proof needs ``Kd`` positive definite: when ``beta`` is zero
-    within its error (a Cholesky factorization can succeed on an exactly indefinite float
-    matrix), the upper value is infinite.
+    Since ``gamma_d <= gamma/beta`` (docs/theory.md, "Certificates"), Theorem 1's upper value is
+    an upper value here too; taking the smaller keeps "damping_weighted certifies whatever shapiro
+    certifies" true under rounding as well. The proof needs ``Kd`` positive definite: when
+    ``beta`` is zero within its error (a Cholesky factorization can succeed on an exactly
+    indefinite float matrix), the upper value is infinite.
     """
     t = _balance_exponent(inv.alpha)
     b_inv = balanced(inv, t)

@@ -1,4 +1,4 @@
-"""Tests of the exact references in ``asymdesign.exact`` (DESIGN.md section 3).
+"""Tests of the exact references in ``asymdesign.exact`` (docs/theory.md, "Exact references").
 
 Everything here is checked against an independent computation: closed forms, python-control's
 state-space poles, the residual of the quadratic eigenproblem, or the Lyapunov oracle.
@@ -336,7 +336,7 @@ def test_criteria_never_exceed_exact_boundary_on_examples(name):
         assert ex.lo <= lim.t <= crossing.t, (m, lim.t, crossing.t)
         assert ad.certify(ex.family(lim.t), m).certified
         assert 0.0 < res.fraction(m) <= 1.0
-    # the damping-weighted bound is never weaker than Theorem 1 (DESIGN.md 2.2)
+    # the damping-weighted bound is never weaker than Theorem 1 (docs/theory.md, "Certificates")
     assert limits["shapiro"].t <= limits["damping_weighted"].t + 1e-9
     # the serialized form carries the same numbers
     out = res.to_dict()

@@ -261,7 +261,8 @@ def test_exact_certificate_is_sound_and_decides_the_criterion_near_its_boundary(
         best_factors = (FACTORS[trial % len(FACTORS)],)  # where "best" runs with its own floats
         unit_inv = ad.invariants(unit.to_system())
         applicable = unit_inv.alpha > 0 and unit_inv.gamma_d > 0
-        # the float admissible scale 1/ratio of the damping-weighted criterion (DESIGN.md 2.3)
+        # the float admissible scale 1/ratio of the damping-weighted criterion
+        # (docs/theory.md, "Reported figures")
         scale = math.sqrt(unit_inv.alpha) / unit_inv.gamma_d if applicable else math.inf
         if not applicable:  # n = 1 (Ka = 0) or Ks indefinite
             stats["systems"] += 1
@@ -454,7 +455,7 @@ def test_two_dof_coefficients_by_hand():
                 k1 * k2 + t * t)
     assert a == expected
     h = hurwitz_exact(ex)
-    a0, a1, a2, a3, a4 = expected  # DESIGN.md 3 with a4 there the leading coefficient
+    a0, a1, a2, a3, a4 = expected  # docs/theory.md, "Exact references"
     assert h.stable == (all(x > 0 for x in expected) and a1 * a2 * a3 - a0 * a3**2 - a1**2 * a4 > 0)
     # a non-diagonal case: M = [[2, 1], [1, 1]], Kd = I, Kp = [[1, 1], [0, 1]]
     ex = ExactSystem([[2, 1], [1, 1]], [[1, 0], [0, 1]], [[1, 1], [0, 1]])

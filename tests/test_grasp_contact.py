@@ -1,5 +1,6 @@
-"""Contact laws (DESIGN.md section 6): Hertz–Walton stiffness against closed-form derivatives,
-CasADi AD and finite differences; symmetry of the sanity laws; validity and refusals."""
+"""Contact laws (docs/theory.md, "Grasps and fixtures"): Hertz–Walton stiffness against closed-form
+derivatives, CasADi AD and finite differences; symmetry of the sanity laws; validity and
+refusals."""
 
 from __future__ import annotations
 

@@ -1,4 +1,5 @@
-"""Tests of the planar grasp builder and the wedge family (DESIGN.md section 6)."""
+"""Tests of the planar grasp builder and the wedge family
+(docs/theory.md, "Grasps and fixtures")."""
 
 from __future__ import annotations
 
@@ -202,8 +203,9 @@ def test_symmetry_with_tangential_preload() -> None:
     assert g_lin.asymmetry < 1e-12  # sum_i ft_i n_i = 0: the geometric terms cancel
     g_hw = pinch(hertz_walton(), ratio=0.3, offset=0.0)
     assert g_hw.asymmetry > 1e-3
-    # DESIGN.md 6 sanity law: a linear isotropic law is conservative, so even a single preloaded
-    # contact (the wedge) gives a symmetric Kp; the Hertz-Walton coupling does not
+    # docs/theory.md, "Grasps and fixtures", sanity law: a linear isotropic law is conservative, so
+    # even a single preloaded contact (the wedge) gives a symmetric Kp; the Hertz-Walton coupling
+    # does not
     g_w = wedge_grasp(0.4, law=linear(1.3e4, 1.3e4, 0.9))
     assert g_w.asymmetry < 1e-12
     assert wedge_grasp(0.4).asymmetry > 1e-3

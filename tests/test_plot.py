@@ -175,7 +175,7 @@ def test_plot_margin_from_arrays(sweep1):
     (x_exact,) = vlines(ax, "boundary-exact")
     stable = sweep1.abscissa < 0
     assert x_exact == pytest.approx(first_change(v, stable, -sweep1.abscissa), rel=1e-12)
-    # ... and within one grid step of the refined boundaries (DESIGN.md 3)
+    # ... and within one grid step of the refined boundaries (docs/theory.md, "Exact references")
     h = v[1] - v[0]
     assert abs(x_exact - 1.4715764302551817) < h
     assert abs(vlines(ax, "boundary-shapiro")[0] - 0.1800840453244746) < h
@@ -490,7 +490,7 @@ def test_hierarchy_map_2d(sweep2):
                       "exact only (stable, not certified)", "neither (unstable)"]
     s, d = sweep2.certified["shapiro"], sweep2.certified["damping_weighted"]
     stable = sweep2.abscissa < 0
-    assert not np.any(s & ~d)  # DESIGN.md 2.2: Theorem 1 never certifies alone
+    assert not np.any(s & ~d)  # docs/theory.md, "Certificates": Theorem 1 never certifies alone
     expected = np.where(s & d, 0, np.where(d, 1, np.where(stable, 4, 5)))
     (mesh,) = [c for c in ax.collections if isinstance(c, QuadMesh)]
     x, y = sweep2.axes

@@ -1,4 +1,4 @@
-"""Exact (necessary and sufficient) stability references (DESIGN.md section 3).
+"""Exact (necessary and sufficient) stability references (docs/theory.md, "Exact references").
 
 * ``eigenvalues`` / ``spectral_abscissa`` / ``abscissa_with_error``: the reference spectrum
   (QZ on the first-order pencil or QR on the mass-whitened companion matrix, refined in
@@ -63,10 +63,10 @@ def rightmost_eigenvalues(system: System, *, k: int = 6, shifts: Any = None,
                           num_shifts: int = 8, tol: float = 1e-10) -> SparseSpectrumEstimate:
     """Eigenvalues of a (large, sparse) system near shifts on the imaginary axis.
 
-    Shift-invert Arnoldi on the sparse pencil of DESIGN.md 3 without densifying
-    (:func:`asymdesign.sparse.rightmost_eigenvalues`). This is an *estimate* of the rightmost
-    part of the spectrum for comparison with a certificate: Arnoldi can miss eigenvalues far
-    from every shift, so it is never used to certify.
+    Shift-invert Arnoldi on the sparse pencil of docs/theory.md, "Exact references" without
+    densifying (:func:`asymdesign.sparse.rightmost_eigenvalues`). This is an *estimate* of the
+    rightmost part of the spectrum for comparison with a certificate: Arnoldi can miss eigenvalues
+    far from every shift, so it is never used to certify.
     """
     return sparse_rightmost_eigenvalues(system.M, system.Kd, system.Kp, k=k, shifts=shifts,
                                         num_shifts=num_shifts, tol=tol)
@@ -104,7 +104,7 @@ class LyapunovResult:
 
 
 def lyapunov_check(system: System) -> LyapunovResult:
-    """Independent stability oracle by the Lyapunov equation (DESIGN.md 3).
+    """Independent stability oracle by the Lyapunov equation (docs/theory.md, "Exact references").
 
     ``F = [[0, I], [-M^{-1} Kp, -M^{-1} Kd]]`` is formed with Cholesky solves (no inverse) and
     rescaled before solving: the similarity ``diag(I, w I)`` and the time scale ``t' = w t`` with

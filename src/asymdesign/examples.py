@@ -7,8 +7,8 @@ Each example is a one-parameter family ``t -> System`` where ``t`` scales the as
 * ``grasp3(t)``: a grasp-like 3-DOF planar object ``(x, y, theta)`` held by three compliant
   frictional contacts of unequal compliance; at each contact the tangential force depends on the
   normal approach with coupling ``t * kn`` (the asymmetric contact stiffness of frictional contacts,
-  docs/theory.md). The contact model is linearized without frame-rotation terms: an illustrative
-  system, not the full grasp builder.
+  docs/theory.md, "Grasps and fixtures"). The contact model is linearized without frame-rotation
+  terms: an illustrative system, not the full grasp builder.
 """
 
 from __future__ import annotations

@@ -1,5 +1,6 @@
 """Sparse linear algebra for large systems: verified definiteness, extreme eigenvalues, and the
-sparse certificate figures (DESIGN.md 2, section "Rounding"; issue 6).
+sparse certificate figures (docs/theory.md, "Certificates"; docs/theory.md, "Definiteness proofs";
+issue 6).
 
 The certificate on a sparse system never trusts an iterative eigenvalue estimate. Lanczos
 (ARPACK, shift-invert with a sparse LU) only *chooses* levels ``a < alpha``, ``b < beta``,
@@ -13,7 +14,7 @@ figure             matrix proved positive definite             consequence
 ``beta > b``       ``Kd - b M``
 ``gamma < g``      ``[[g M, Ka], [Ka^T, g M]]``                 Schur complement
                                                                 ``g^2 M - Ka^T M^{-1} Ka > 0``
-``gamma_d < t``    ``[[t Kd, Ka], [Ka^T, t Kd]]``               (DESIGN.md 5, LMI forms)
+``gamma_d < t``    ``[[t Kd, Ka], [Ka^T, t Kd]]``               Schur complement
 =================  =========================================  ===============================
 
 Proof of definiteness in floating point (:func:`verify_positive_definite`). For symmetric ``S``
@@ -629,11 +630,12 @@ def rightmost_eigenvalues(M: Any, Kd: Any, Kp: Any, *, k: int = 6,
                           tol: float = 1e-10) -> SparseSpectrumEstimate:
     """Eigenvalues of ``lambda^2 M + lambda Kd + Kp`` near shifts, by shift-invert Arnoldi.
 
-    The pencil ``A = [[0, I], [-Kp, -Kd]]``, ``B = [[I, 0], [0, M]]`` (DESIGN.md 3) is factored
-    once per shift ``sigma`` (complex sparse LU of ``A - sigma B``); ARPACK finds the ``k``
-    eigenvalues ``nu`` of largest modulus of ``(A - sigma B)^{-1} B``, i.e. ``lambda = sigma +
-    1/nu`` nearest ``sigma``. Default shifts: ``num_shifts`` points on the positive imaginary
-    axis spanning the undamped frequencies (eigenvalues come in conjugate pairs).
+    The pencil ``A = [[0, I], [-Kp, -Kd]]``, ``B = [[I, 0], [0, M]]``
+    (docs/theory.md, "Exact references") is factored once per shift ``sigma`` (complex sparse LU of
+    ``A - sigma B``); ARPACK finds the ``k`` eigenvalues ``nu`` of largest modulus of
+    ``(A - sigma B)^{-1} B``, i.e. ``lambda = sigma + 1/nu`` nearest ``sigma``. Default shifts:
+    ``num_shifts`` points on the positive imaginary axis spanning the undamped frequencies
+    (eigenvalues come in conjugate pairs).
 
     Returns
     -------

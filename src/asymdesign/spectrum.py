@@ -1,4 +1,5 @@
-"""The exact reference spectrum of ``M p'' + Kd p' + Kp p = 0`` (docs/theory.md).
+"""The exact reference spectrum of ``M p'' + Kd p' + Kp p = 0``
+(docs/theory.md, "Exact references").
 
 * ``eigenvalues`` / ``spectral_abscissa``: the 2n roots of ``det(lambda^2 M + lambda Kd + Kp)``
   from the linearization as the generalized pencil ``(A, B)``,
@@ -243,7 +244,8 @@ def eigenvalues(system: System, algorithm: str = "pencil", *,
     ----------
     system : System
     algorithm : {"pencil", "whitened"}
-        ``"pencil"``: QZ on ``(A, B)`` of DESIGN.md 3 (no factorization of ``M`` involved).
+        ``"pencil"``: QZ on ``(A, B)`` of docs/theory.md, "Exact references" (no factorization of
+        ``M`` involved).
         ``"whitened"``: QR on ``[[0, I], [-Kp~, -Kd~]]`` with ``X~ = L^{-1} X L^{-T}``,
         ``M = L L^T`` (a congruence of the same problem; measured 2x faster at n = 100 and 30x
         at n = 1000). When the chosen path fails (LAPACK ``ggev`` or ``geev`` does not

@@ -81,7 +81,7 @@ class SweepResult:
     n : int
         Degrees of freedom of the model.
     alpha, beta, gamma, gamma_d : ndarray
-        The certificate figures (DESIGN.md 2); NaN at invalid points.
+        The certificate figures (docs/theory.md, "Certificates"); NaN at invalid points.
     ratio, margin, certified, verdict : dict of str -> ndarray
         Keyed by method: every method and ``"best"`` when ``method == "best"``, else only the
         requested one. ``verdict`` holds the words of ``Certificate.verdict`` or ``"invalid"``.

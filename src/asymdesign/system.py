@@ -1,4 +1,4 @@
-"""The validated second-order system ``M p'' + Kd p' + Kp p = 0`` (DESIGN.md section 1).
+"""The validated second-order system ``M p'' + Kd p' + Kp p = 0`` (docs/theory.md, "The problem").
 
 ``M`` (mass) and ``Kd`` (damping) must be symmetric positive definite; ``Kp`` (stiffness) is any
 real square matrix with symmetric part ``Ks = (Kp + Kp^T)/2`` and skew part
@@ -337,7 +337,8 @@ class System:
     def congruence(self, T: Any) -> System:
         """The system in coordinates ``p = T q``, premultiplied by ``T^T``: ``T^T X T`` each.
 
-        ``T`` must be square and nonsingular; every certificate figure is invariant (DESIGN.md 1).
+        ``T`` must be square and nonsingular; every certificate figure is invariant
+        (docs/theory.md, "The problem").
         ``Ks`` and ``Ka`` are transformed separately, so a symmetric ``Kp`` stays symmetric.
         """
         T = as_dense(_as_matrix("T", T))
@@ -357,8 +358,9 @@ class System:
 
         Matrices ``M``, ``Kd - 2 sigma M``, ``Kp - sigma Kd + sigma^2 M``.
 
-        Its eigenvalues are those of ``self`` shifted right by ``sigma`` (DESIGN.md 2.3); raises
-        ``ModelError`` when ``Kd - 2 sigma M`` is not positive definite.
+        Its eigenvalues are those of ``self`` shifted right by ``sigma``
+        (docs/theory.md, "Decay rate"); raises ``ModelError`` when ``Kd - 2 sigma M`` is not
+        positive definite.
         """
         s = float(sigma)
         M, Kd = self.entered("M"), self.entered("Kd")
@@ -413,8 +415,9 @@ class System:
         Cholesky solves (``scipy.linalg.cho_solve``), never by an explicit inverse. The
         eigenvalues of ``A`` are the roots of ``det(lambda^2 M + lambda Kd + Kp) = 0``, i.e.
         :func:`asymdesign.exact.eigenvalues` of this system (``A = B^{-1} A_pencil`` with the
-        pencil of DESIGN.md 3). Sparse systems are densified; above ``n = 1000`` with a
-        ``RuntimeWarning`` (32 MB or more). :meth:`from_first_order` is the inverse.
+        pencil of docs/theory.md, "Exact references"). Sparse systems are densified; above
+        ``n = 1000`` with a ``RuntimeWarning`` (32 MB or more). :meth:`from_first_order` is the
+        inverse.
         """
         if output not in ("A", "control"):
             raise ModelError(f"output must be 'A' or 'control' (got {output!r})")

@@ -59,7 +59,7 @@ def decay_rate(system: System, method: str = "best", *, rtol: float = DEFAULT_RT
     """Largest shift ``sigma`` found for which the shifted system is certified.
 
     With ``lambda = mu - sigma`` the system becomes ``M``, ``Kd - 2 sigma M``,
-    ``Kp - sigma Kd + sigma^2 M`` (docs/theory.md, "Certificates"); a certificate for it
+    ``Kp - sigma Kd + sigma^2 M`` (docs/theory.md, "Decay rate"); a certificate for it
     bounds the spectral abscissa by ``-sigma``. The search scans ``n_grid`` shifts in
     ``[0, (beta - err_beta)/2)``
     and bisects the first failure to relative width ``xtol``; the returned ``sigma`` is itself

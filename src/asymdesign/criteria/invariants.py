@@ -122,7 +122,7 @@ class InputUncertainty:
     ``G``
         a skew (gyroscopic) error of the damping matrix. With ``delta = ||G||_2 ||M^{-1}||_2``
         the eigen-direction condition ``d^2 k - d |g| |nu| - nu^2 > 0`` of
-        docs/theory.md ("Gyroscopic perturbations") holds when ``alpha`` is replaced by
+        docs/theory.md, "Gyroscopic perturbations" holds when ``alpha`` is replaced by
         ``alpha - delta r`` with ``r = min(gamma / beta, gamma_d)``, so ``delta r`` is charged
         to ``alpha``.
 

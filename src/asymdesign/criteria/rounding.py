@@ -84,7 +84,7 @@ def charge_input_error(alpha: Any, beta: Any, gamma: Any, gamma_d: Any, err_alph
                        err_beta: Any, err_gamma: Any, err_gamma_d: Any, e_ks: Any, e_kd: Any,
                        e_ka: Any, e_g: Any, m_inv: Any, d_inv: Any) -> tuple[Any, Any, Any, Any]:
     """Errors of the four figures with input errors charged (docs/theory.md, "Rounding" and
-    "Gyroscopic perturbations").
+    docs/theory.md, "Gyroscopic perturbations").
 
     ``alpha``, ``beta``, ``gamma`` move by at most ``||E|| ||M^{-1}||``; ``gamma_d`` is at most
     ``(gamma_d + err + ||E_a|| ||Kd^{-1}||) / (1 - ||E_d|| ||Kd^{-1}||)``; a gyroscopic error

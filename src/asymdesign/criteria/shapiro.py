@@ -82,6 +82,6 @@ CRITERION = register(Criterion(
     interval=interval,
     closed_form=closed_form,
     inverse_in_damping=True,  # beta grows like d, gamma_d shrinks like 1/d
-    source="docs/theory.md, Certificates",
+    source='docs/theory.md, "Certificates"',
     color="tab:blue",
 ))

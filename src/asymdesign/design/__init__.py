@@ -1,5 +1,5 @@
-"""Design by optimization (DESIGN.md section 5): convex designs (cvxpy + Clarabel), robust
-polytopes, nonlinear designs (CasADi + IPOPT) and their exact counterparts."""
+"""Design by optimization (docs/theory.md, "Design by optimization"): convex designs (cvxpy +
+Clarabel), robust polytopes, nonlinear designs (CasADi + IPOPT) and their exact counterparts."""
 
 from .convex import criterion_constraints, max_asymmetry, max_parameter, min_damping
 from .exact import exact_max_scale, exact_optimum, exact_optimum_nonlinear

@@ -157,9 +157,9 @@ def criterion_constraints(family: AffineFamily | WhitenedFamily, x: cp.Expressio
 
     ``shapiro``: ``sigma_max(Ka~(x)) <= beta * sqrt(lambda_min(Ks~(x)))``;
     ``damping_weighted``: ``sigma_max(Ka^(x)) <= sqrt(lambda_min(Ks~(x)))``
-    (DESIGN.md 2.1, 2.2 and 5), in the normalized form of :class:`WhitenedFamily` with the
-    relative ``margin`` added to the left-hand side. ``margin = 0`` gives the closure of the
-    certified set.
+    (docs/theory.md, "Certificates"; docs/theory.md, "Convexity of the certified set"), in the
+    normalized form of :class:`WhitenedFamily` with the relative ``margin`` added to the left-hand
+    side. ``margin = 0`` gives the closure of the certified set.
     """
     wf = family if isinstance(family, WhitenedFamily) else whiten_family(family)
     ks = affine_matrix(wf.ks, x)

@@ -1,7 +1,9 @@
-"""Convex stability design with cvxpy and Clarabel (DESIGN.md section 5).
+"""Convex stability design with cvxpy and Clarabel
+(docs/theory.md, "Convexity of the certified set").
 
 Convexity theorem. Fix ``M = L L^T`` and ``Kd = R R^T`` and let ``Kp(x) = K0 + sum_i x_i K_i``.
-With ``X~ = L^{-1} X L^{-T}`` and ``X^ = R^{-1} X R^{-T}`` the two certificates of DESIGN.md 2 are::
+With ``X~ = L^{-1} X L^{-T}`` and ``X^ = R^{-1} X R^{-T}`` the two certificates of
+docs/theory.md, "Certificates" are::
 
     Theorem 1 (Corollary 2.1):  sigma_max(Ka~(x)) <  beta * sqrt(lambda_min(Ks~(x)))
     damping-weighted (2.2):     sigma_max(Ka^(x)) <  sqrt(lambda_min(Ks~(x)))
@@ -18,7 +20,8 @@ Problems
     the largest ``t >= 0`` with ``Kp = Ks + t D`` certified; for ``D = Ka`` it is
     ``Certificate.admissible_scale``.
 :func:`min_damping`
-    ``min cost^T y`` with ``Kd(y) = Kd0 + sum_j y_j D_j`` through the LMI forms of DESIGN.md 5;
+    ``min cost^T y`` with ``Kd(y) = Kd0 + sum_j y_j D_j`` through the LMI forms of
+    docs/theory.md, "Design by optimization";
     with design directions in ``Kp`` too the problem is bilinear and is solved by a level search
     (:mod:`asymdesign.design.damping`, re-exported here).
 
@@ -208,7 +211,8 @@ def max_parameter(family: AffineFamily, objective: Sequence[float],
         \\sigma_{\\max}(K_a^\\wedge(x)) \\le \\sqrt{\\lambda_{\\min}(\\tilde K_s(x))}
         \\;(\\text{damping-weighted}),\\qquad A x \\le b,\\; l \\le x \\le u
 
-    (Theorem 1: ``sigma_max(Ka~(x)) <= beta sqrt(lambda_min(Ks~(x)))``), DESIGN.md 5.
+    (Theorem 1: ``sigma_max(Ka~(x)) <= beta sqrt(lambda_min(Ks~(x)))``),
+    docs/theory.md, "Convexity of the certified set".
 
     Parameters
     ----------
@@ -287,9 +291,9 @@ def max_asymmetry(system: System, direction: Any = None, *, method: str = "dampi
     """Largest ``t >= 0`` such that ``Kp(t) = Ks + t D`` is certified.
 
     For ``D = Ka`` (the default) both criteria scale as ``ratio(t) = t ratio(1)``, so the optimum
-    is ``Certificate.admissible_scale = 1/ratio`` (DESIGN.md 2.3); ``D`` may be any matrix (a
-    symmetric part changes ``alpha`` too, the family stays affine). ``Ka = 0`` or ``D = 0``:
-    status ``"unbounded"``; ``Ks`` not positive definite on ``t >= 0``: ``"infeasible"``.
+    is ``Certificate.admissible_scale = 1/ratio`` (docs/theory.md, "Reported figures"); ``D`` may be
+    any matrix (a symmetric part changes ``alpha`` too, the family stays affine). ``Ka = 0`` or
+    ``D = 0``: status ``"unbounded"``; ``Ks`` not positive definite on ``t >= 0``: ``"infeasible"``.
     ``exact=True`` also computes the exact-stability counterpart (``asymdesign.design.exact``).
     """
     system = system.dense()

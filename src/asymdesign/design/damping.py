@@ -1,4 +1,5 @@
-"""Cheapest certified damping by LMIs and a level search (cvxpy + Clarabel; DESIGN.md section 5).
+"""Cheapest certified damping by LMIs and a level search (cvxpy + Clarabel;
+docs/theory.md, "Design by optimization").
 
 :func:`min_damping` (re-exported by :mod:`asymdesign.design.convex`): ``min cost^T y`` with
 ``Kd(y) = Kd0 + sum_j y_j D_j`` through the LMI forms of the criteria
@@ -287,7 +288,8 @@ def min_damping(M: Any, Kp: Any, Kd0: Any, D: Sequence[Any], cost: Sequence[floa
                 margin: float = LMI_MARGIN, level_grid: int = LEVEL_GRID,
                 exact: bool = True, eps: float = EXACT_EPS,
                 names: Sequence[str] | None = None) -> DesignResult:
-    """Cheapest certified damping ``Kd(y) = Kd0 + sum_j y_j D_j`` (LMI forms of DESIGN.md 5).
+    """Cheapest certified damping ``Kd(y) = Kd0 + sum_j y_j D_j`` (LMI forms of
+    docs/theory.md, "Design by optimization").
 
     Fixed ``Kp``: ``alpha`` and ``gamma`` are constants and, with the relative margin ``m``,
 

@@ -1,4 +1,5 @@
-"""Exact counterparts of design problems (DESIGN.md 3 and 5).
+"""Exact counterparts of design problems (docs/theory.md, "Exact references" and
+docs/theory.md, "Design by optimization").
 
 The *exact counterpart* of a design problem is the same problem with exact stability,
 ``spectral_abscissa <= -eps``, in place of the sufficient criterion. Every returned point is

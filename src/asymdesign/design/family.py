@@ -1,4 +1,5 @@
-"""Affine design families ``Kp(x) = K0 + sum_i x_i K_i`` with fixed ``M``, ``Kd`` (DESIGN.md 5).
+"""Affine design families ``Kp(x) = K0 + sum_i x_i K_i`` with fixed ``M``, ``Kd``
+(docs/theory.md, "Convexity of the certified set").
 
 Convexity theorem: with ``M`` and ``Kd`` fixed and ``Kp`` affine in ``x``, the margins
 ``beta*sqrt(alpha(x)) - gamma(x)`` and ``sqrt(alpha(x)) - gamma_d(x)`` are concave in ``x``

@@ -1,4 +1,4 @@
-"""Nonlinear designs with CasADi + IPOPT (DESIGN.md section 5).
+"""Nonlinear designs with CasADi + IPOPT (docs/theory.md, "Design by optimization").
 
 A parametrization ``p -> (M(p), Kd(p), Kp(p))`` (a ``casadi.Function`` or a
 :class:`~asymdesign.symbolic.ParametricSystem`), bounds ``lb <= p <= ub``, optional constraints
@@ -10,11 +10,11 @@ formulations:
 ``det X = prod l_ii^2 >= delta^(2m) > 0``, so it proves ``X`` positive *definite*. Each block is
 divided by a positive constant (its magnitude at the start points) before it is factored.
 
-* damping-weighted (DESIGN.md 2.2): ``Ks - a M = L1 L1^T`` and
+* damping-weighted (docs/theory.md, "Certificates"): ``Ks - a M = L1 L1^T`` and
   ``[[Kd, Ka], [Ka^T, a Kd]] = L2 L2^T``. The first says ``a < alpha``, the second (Schur
   complement ``a Kd - Ka^T Kd^{-1} Ka > 0``) ``gamma_d^2 < a``: together ``gamma_d^2 < alpha``.
   When ``M`` depends on ``p`` a third block ``M = L0 L0^T`` keeps the model valid.
-* Theorem 1 (DESIGN.md 2.1): ``Ks - a M = L1 L1^T``, ``Kd - b M = L2 L2^T`` and
+* Theorem 1 (docs/theory.md, "Certificates"): ``Ks - a M = L1 L1^T``, ``Kd - b M = L2 L2^T`` and
   ``[[M, Ka], [Ka^T, b^2 a M]] = L3 L3^T`` with ``a, b >= 0``: ``a < alpha``, ``b < beta``,
   ``gamma^2 < b^2 a``, hence ``gamma < beta sqrt(alpha)``.
 
@@ -96,7 +96,8 @@ def _levels(method: str) -> tuple[str, ...]:
 
 
 def _blocks(method: str, M: Any, Kd: Any, Kp: Any, lv: Any, p: Any) -> list[Any]:
-    """The matrices that must be positive definite (DESIGN.md 5, module docstring)."""
+    """The matrices that must be positive definite (docs/theory.md, "Design by optimization";
+    module docstring)."""
     return design_form(method).nlp_blocks(M, Kd, Kp, lv, p)
 
 
@@ -516,7 +517,7 @@ def design_nonlinear(param: Any, objective: Any, lb: Any = None, ub: Any = None,
     lb, ub : array_like, optional
         Bounds (``None`` / infinite entries: unbounded; a scalar applies to every entry).
     method : {"damping_weighted", "shapiro"}
-        The criterion (DESIGN.md 2.2 or Theorem 1).
+        The criterion (docs/theory.md, "Certificates").
     formulation : {"auto", "cholesky", "closed_form"}
         See the module docstring. ``"auto"``: the closed form when available (ParametricSystem,
         ``n <= 3``), else Cholesky factors.

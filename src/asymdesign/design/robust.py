@@ -1,4 +1,4 @@
-"""Robust certificates on parameter polytopes (DESIGN.md section 5).
+"""Robust certificates on parameter polytopes (docs/theory.md, "Convexity of the certified set").
 
 Convexity theorem: with ``M`` and ``Kd`` fixed and ``Kp(x) = K0 + sum_i x_i K_i`` affine, the
 margins::
@@ -126,7 +126,7 @@ def certify_polytope(family: AffineFamily | ParametricSystem, vertices: Sequence
     method : {"best", "damping_weighted", "shapiro"}
         One criterion is used at every vertex (the argument needs a single concave margin).
         ``"best"`` uses ``"damping_weighted"``, which certifies whatever Theorem 1 certifies,
-        also under rounding (DESIGN.md 2.2).
+        also under rounding (docs/theory.md, "Certificates").
 
     Returns
     -------

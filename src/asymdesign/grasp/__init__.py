@@ -1,7 +1,8 @@
-"""Grasps and fixtures (DESIGN.md section 6): frictional contact laws whose stiffness is
-asymmetric (Hertz–Walton), planar grasps, the wedge study, preload synthesis and time-domain
-validation. Object and finger geometry: :mod:`asymdesign.grasp.geometry`; equilibrium and
-linearization: :mod:`asymdesign.grasp.planar`; TOML grasp files: :mod:`asymdesign.grasp.study`."""
+"""Grasps and fixtures (docs/theory.md, "Grasps and fixtures"): frictional contact laws whose
+stiffness is asymmetric (Hertz–Walton), planar grasps, the wedge study, preload synthesis and
+time-domain validation. Object and finger geometry: :mod:`asymdesign.grasp.geometry`; equilibrium
+and linearization: :mod:`asymdesign.grasp.planar`; TOML grasp files:
+:mod:`asymdesign.grasp.study`."""
 
 from .contact import (
     MATERIALS,

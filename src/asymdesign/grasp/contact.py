@@ -1,4 +1,5 @@
-"""Contact laws ``(dn, dt) -> (fn, ft)`` for planar grasps and fixtures (DESIGN.md section 6).
+"""Contact laws ``(dn, dt) -> (fn, ft)`` for planar grasps and fixtures
+(docs/theory.md, "Grasps and fixtures").
 
 At one contact, ``dn`` is the normal approach (mutual interpenetration of the undeformed bodies,
 ``> 0`` in contact) and ``dt`` the tangential stick displacement; ``fn`` is the compressive normal

@@ -1,4 +1,5 @@
-"""Planar grasps and fixtures: equilibrium, ``M``, ``Kd`` and ``Kp`` (DESIGN.md section 6).
+"""Planar grasps and fixtures: equilibrium, ``M``, ``Kd`` and ``Kp``
+(docs/theory.md, "Grasps and fixtures").
 
 A rigid object B (mass ``m``, inertia ``I`` about its reference point, which is its centre of
 mass, so that ``M = diag(m, m, I)``) is held by fingers with circular tips fixed in space. The
@@ -44,9 +45,9 @@ With ``R(theta)`` the rotation matrix, ``J = [[0, -1], [1, 0]]`` (rotation by +9
   ``X_i(q)`` (the point of the undeformed face nearest to the tip centre:
   ``c_i + (rho_i - dn_i) n_i`` for a flat face, ``C(q) - Rf n_i`` for an arc), since
   ``-grad dn_i = (n_i, (X_i - x) x n_i)``. The tangential part is consistent with the energy
-  stored in the stuck tangential compliance (DESIGN.md 6: a linear isotropic law must give a
-  symmetric ``Kp``); applying ``ft_i t_i`` at ``X_i`` instead would miss the moment
-  ``ft_i (D_i . n_i)``, ``D_i = P_i(q) - P_i(0)``, and create energy around closed paths.
+  stored in the stuck tangential compliance (docs/theory.md, "Grasps and fixtures": a linear
+  isotropic law must give a symmetric ``Kp``); applying ``ft_i t_i`` at ``X_i`` instead would miss
+  the moment ``ft_i (D_i . n_i)``, ``D_i = P_i(q) - P_i(0)``, and create energy around closed paths.
 
 The equilibrium ``q*`` solves ``w(q*) = 0`` (damped Newton on the CasADi Jacobian, never
 assumed); then ``Kp = -dw/dq (q*)`` by CasADi automatic differentiation, ``M = diag(m, m, I)`` and

@@ -1,4 +1,5 @@
-"""Time-domain validation of the linear stability analysis of a grasp (DESIGN.md section 6).
+"""Time-domain validation of the linear stability analysis of a grasp
+(docs/theory.md, "Grasps and fixtures").
 
 :func:`simulate` integrates the *nonlinear* rigid-body dynamics of a planar grasp,
 

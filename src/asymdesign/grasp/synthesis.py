@@ -1,4 +1,5 @@
-"""Preload and contact-location synthesis for planar grasps (DESIGN.md sections 5 and 6).
+"""Preload and contact-location synthesis for planar grasps
+(docs/theory.md, "Design by optimization" and docs/theory.md, "Grasps and fixtures").
 
 Three problems on a grasp given as an object and its finger contacts (or as a built
 :class:`~asymdesign.grasp.planar.PlanarGrasp`, whose description is turned back into them by

@@ -1,4 +1,5 @@
-"""The two-finger wedge family (DESIGN.md section 6): head angle ``phi``, base angle 90 degrees.
+"""The two-finger wedge family (docs/theory.md, "Grasps and fixtures"): head angle ``phi``, base
+angle 90 degrees.
 
 Geometry (body frame before centring, metres)::
 
@@ -199,7 +200,8 @@ class WedgeStudy:
     phi : numpy.ndarray
         Sample angles (radians).
     alpha, beta, gamma, gamma_d, ka_norm, abscissa : numpy.ndarray
-        Invariants (DESIGN.md 2), ``||Ka||_2`` and the spectral abscissa at each ``phi``.
+        Invariants (docs/theory.md, "Certificates"), ``||Ka||_2`` and the spectral abscissa at each
+        ``phi``.
     certified : dict of str to numpy.ndarray of bool
         Per criterion (``"shapiro"``, ``"damping_weighted"``).
     phi_shapiro, phi_damping_weighted : float or None

@@ -98,8 +98,8 @@ def plot_hierarchy(
 
         *Two parameters*: a categorical map of the set of certifying methods at each point —
         "both criteria", "damping-weighted only", "Theorem 1 only" (never expected: the
-        damping-weighted bound is at least as sharp, ``docs/theory.md``), and, where neither
-        certifies, "exact only (stable, not certified)" or "neither (unstable)" with
+        damping-weighted bound is at least as sharp, docs/theory.md, "Certificates"), and, where
+        neither certifies, "exact only (stable, not certified)" or "neither (unstable)" with
         ``abscissa``, else "neither criterion". With a single method the certifying class is
         "certified". Inconclusive counts as not certified.
 

@@ -110,7 +110,7 @@ def plot_margin(
     ratios : dict of str to array_like
         Method (``"shapiro"``, ``"damping_weighted"``) -> certificate ratio at each value:
         ``gamma / (beta sqrt(alpha))`` (Theorem 1) or ``gamma_d / sqrt(alpha)``
-        (``docs/theory.md``);
+        (docs/theory.md, "Reported figures");
         ``inf`` where not applicable, ``nan`` where invalid (drawn as gaps).
     abscissa : array_like, shape (N,), optional
         Exact spectral abscissa at each value; its sign changes are the exact boundary.

@@ -7,7 +7,7 @@ With rational levels chosen from the float invariants:
     Ks - a M > 0,   Kd - b M > 0,   [[M, Ka], [Ka^T, c M]] > 0,   c = b^2 a
     =>  a < alpha,  b < beta,  gamma^2 < c   =>  gamma < b sqrt(a) < beta sqrt(alpha).
 
-``"damping_weighted"`` (``docs/theory.md``)::
+``"damping_weighted"`` (docs/theory.md, "Certificates"; docs/theory.md, "Definiteness proofs")::
 
     Ks - a M > 0,   [[Kd, Ka], [Ka^T, a Kd]] > 0
     =>  a < alpha,  gamma_d^2 < a   =>  gamma_d < sqrt(alpha).

@@ -152,7 +152,7 @@ def certificate_html(cert: Any, *, title: str | None = None) -> str:
     str
         A heading with the colour-coded verdict and a table of the figures, with the criterion
         (``gamma < beta sqrt(alpha)`` for Theorem 1, ``gamma_d < sqrt(alpha)`` for the
-        damping-weighted bound, docs/theory.md).
+        damping-weighted bound, docs/theory.md, "Certificates").
     """
     method = str(cert.method)
     criterion = get(method).condition if method in names() else ""

@@ -1,4 +1,4 @@
-"""Closed-form criteria in the parameters (DESIGN.md section 4).
+"""Closed-form criteria in the parameters (docs/theory.md, "Closed forms").
 
 ``n = 2``: ``alpha``, ``beta`` are the smaller roots of the quadratics ``det(K - lambda M) = 0``,
 ``gamma = |k_a| / sqrt(det M)`` and ``gamma_d = |k_a| / sqrt(det Kd)`` with

@@ -1,4 +1,4 @@
-"""Parametric systems ``M(s), Kd(s), Kp(s)`` with SymPy entries (DESIGN.md section 4).
+"""Parametric systems ``M(s), Kd(s), Kp(s)`` with SymPy entries (docs/theory.md, "Closed forms").
 
 A :class:`ParametricSystem` holds SymPy matrices whose entries are expressions in declared
 parameter symbols. It evaluates to a numeric :class:`~asymdesign.system.System` (``.at``), compiles

@@ -1,11 +1,12 @@
-"""Exact stability regions: characteristic polynomial and Liénard–Chipart conditions (DESIGN.md 3).
+"""Exact stability regions: characteristic polynomial and Liénard–Chipart conditions
+(docs/theory.md, "Exact references").
 
 ``p(lambda) = det(lambda^2 M + lambda Kd + Kp) = a_0 lambda^m + a_1 lambda^(m-1) + ... + a_m``,
 ``m = 2n``, ``a_0 = det M > 0``. Liénard–Chipart: ``p`` is Hurwitz iff every ``a_i > 0`` and the
 Hurwitz determinants ``Delta_{m-1}, Delta_{m-3}, ..., Delta_3`` are positive (``Delta_1 = a_1`` is
 already among the coefficients). For ``n = 2``: ``a_i > 0`` and
-``a_1 a_2 a_3 - a_0 a_3^2 - a_1^2 a_4 > 0`` (DESIGN.md 3, with ``a_4`` there the leading
-coefficient). These are polynomial inequalities in the parameters: exact stability regions.
+``a_1 a_2 a_3 - a_0 a_3^2 - a_1^2 a_4 > 0``. These are polynomial inequalities in the parameters:
+exact stability regions.
 """
 
 from __future__ import annotations
