@@ -127,11 +127,6 @@ def interval_list(s: sp.Set) -> list[sp.Interval]:
     raise TypeError(f"unexpected set {s}")
 
 
-#: Old private name, still used by :mod:`asymdesign.symbolic.latex` until it imports
-#: :func:`interval_list`.
-_interval_list = interval_list
-
-
 class _NotPolynomial(Exception):
     pass
 
