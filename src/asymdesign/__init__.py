@@ -7,6 +7,7 @@ asymptotically stable whenever ``gamma < beta * sqrt(alpha)``; the damping-weigh
 ``rho(Kd^{-1} Ka) < sqrt(alpha)`` is never weaker.
 """
 
+from . import proofs as proofs  # registers the proof methods ("lyapunov", ...) with certify
 from . import report as report  # registers the printers of the lower layers' results
 from .batch import BatchCertificates, certify_batch
 from .criteria import (

@@ -26,9 +26,10 @@ import math
 import numpy as np
 import scipy.linalg as la
 
-__all__ = ["UNDERFLOW_FLOOR", "UNIT_ROUNDOFF", "batched_cholesky", "gamma_k", "lambda_min_estimate",
-           "lambda_min_estimate_from_factor",
-           "lambda_min_lower_bound", "lambda_min_lower_bound_2x2", "lambda_min_lower_bound_one"]
+__all__ = ["UNDERFLOW_FLOOR", "UNIT_ROUNDOFF", "batched_cholesky", "frobenius_upper", "gamma_k",
+           "lambda_min_estimate", "lambda_min_estimate_from_factor",
+           "lambda_min_lower_bound", "lambda_min_lower_bound_2x2", "lambda_min_lower_bound_one",
+           "product_with_error", "sum_error"]
 
 #: Unit roundoff of float64, ``u = 2^-53``.
 UNIT_ROUNDOFF = float(np.finfo(np.float64).eps) / 2.0
@@ -211,3 +212,53 @@ def lambda_min_lower_bound_2x2(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> n
         # below the normal range the quotient's rounding is absolute: no bound there
         ok = (a > 0) & (c > 0) & np.isfinite(tau) & (tau >= _MIN_BOUND)
     return np.where(ok, tau, 0.0)
+
+
+def product_with_error(A: np.ndarray, B: np.ndarray, E_A: np.ndarray | None = None,
+                       E_B: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """``C = fl(A B)`` and a componentwise bound ``E >= |C - A' B'|`` for every ``A'``, ``B'``
+    with ``|A' - A| <= E_A``, ``|B' - B| <= E_B`` (default zero).
+
+    Higham, *Accuracy and Stability of Numerical Algorithms*, 2nd ed., eq. (3.13): a computed
+    product with inner dimension ``k`` satisfies ``|fl(A B) - A B| <= gamma_k |A| |B|`` in any
+    order of summation (fused multiply-adds only make it smaller). With gradual underflow each
+    product adds at most ``2^-1075`` absolutely, which ``k 2^-1070`` covers. The perturbation
+    terms are ``|A| E_B + E_A (|B| + E_B)``. The non-negative products ``|A| |B|`` etc. are
+    computed in floating point too: a computed ``S`` of a true ``T`` satisfies
+    ``T <= (S + k 2^-1070) / (1 - gamma_k)``; the final few operations are covered by a factor
+    ``1 + 8u``. Overflow gives ``inf`` entries (no bound), never a finite wrong one.
+    """
+    k = A.shape[1]
+    floor = k * _UNDERFLOW
+    g = gamma_k(k)
+    with np.errstate(all="ignore"):
+        C = A @ B
+        absA, absB = np.abs(A), np.abs(B)
+        S = absA @ absB
+        err = g * (S + floor)
+        if E_B is not None:
+            err = err + (absA @ E_B + floor)
+        if E_A is not None:
+            err = err + (E_A @ (absB if E_B is None else absB + E_B) + floor)
+        E = (err / (1.0 - g) + floor) * (1.0 + 8.0 * UNIT_ROUNDOFF)
+    E[np.isnan(E)] = np.inf
+    return C, E
+
+
+def sum_error(S: np.ndarray) -> np.ndarray:
+    """Bound on the rounding of a computed sum or difference ``S = fl(a +- b)``: ``u |S| /
+    (1 - u)`` rounded up (``|fl(x) - x| <= u |x|``, no underflow error in an addition)."""
+    with np.errstate(all="ignore"):
+        return np.abs(S) * (UNIT_ROUNDOFF * (1.0 + 4.0 * UNIT_ROUNDOFF))
+
+
+def frobenius_upper(E: np.ndarray) -> float:
+    """An upper bound on ``||E||_F`` (hence on ``||E||_2``) of a non-negative matrix, rounded up:
+    the computed sum of ``m`` squares is inflated by ``1 + gamma_{m+1}``, the square root by
+    ``1 + 2u``; ``inf`` for non-finite input. Squares below ``2^-1022`` are covered by adding
+    ``m 2^-1070`` before the root."""
+    m = E.size
+    with np.errstate(all="ignore"):
+        sq = float(np.sum(E * E)) * (1.0 + gamma_k(m + 1)) + m * _UNDERFLOW
+        out = math.sqrt(sq) * (1.0 + 2.0 * UNIT_ROUNDOFF) if math.isfinite(sq) else math.inf
+    return out if math.isfinite(out) else math.inf

@@ -24,15 +24,20 @@ from .registry import (
     BEST,
     Criterion,
     CriterionNames,
+    ProofMethod,
     check_method,
     criterion_interval,
     decide,
     get,
+    get_proof,
     names,
+    proof_names,
+    proofs,
 )
 
-__all__ = ["DEFAULT_RTOL", "METHODS", "Certificate", "best_of", "certificate_from_invariants",
-           "certificates", "certify", "min_damping_scale"]
+__all__ = ["DEFAULT_RTOL", "METHODS", "Certificate", "best_certificate", "best_of",
+           "certificate_from_invariants", "certificate_from_proof", "certificates", "certify",
+           "min_damping_scale", "proofs_for"]
 
 #: The registered criteria, weakest first (a live view of the registry).
 METHODS = CriterionNames()
@@ -71,6 +76,16 @@ class Certificate:
         Relative half-width of the band actually used (at least ``rtol``).
     reason : str
         One sentence explaining the verdict.
+    proof : object, optional
+        For a proof method (:class:`~asymdesign.criteria.registry.ProofMethod`, e.g.
+        ``"lyapunov"``): its full outcome (``to_dict()`` gives the proved figures). Then
+        ``ratio`` and ``margin`` are the proof's own (see its documentation),
+        ``admissible_scale`` is ``nan`` (a proof is about this system only) and the figures
+        ``alpha`` ... ``gamma_d`` are reported for reference (``nan`` when they could not be
+        formed, e.g. for a semidefinite ``Kd``). ``None`` for a criterion.
+    refuted : bool
+        True when a proof method proved the system *unstable* (e.g. an eigenvalue enclosure in
+        ``Re > 0``); always False for criteria, which only ever fail to certify.
     """
 
     method: str
@@ -86,6 +101,8 @@ class Certificate:
     admissible_scale: float
     tolerance: float
     reason: str
+    proof: Any = None
+    refuted: bool = False
 
     def to_dict(self) -> dict[str, Any]:
         """Plain-Python fields (floats may be ``inf``; see ``asymdesign.files.dumps_json``)."""
@@ -98,7 +115,8 @@ class Certificate:
 
     @property
     def verdict(self) -> str:
-        """``"certified"``, ``"not certified"``, ``"inconclusive"`` or ``"not applicable"``."""
+        """``"certified"``, ``"not certified"``, ``"inconclusive"`` or ``"not applicable"``
+        (a proved instability is ``"not certified"``, with ``refuted`` set)."""
         if self.certified:
             return "certified"
         if self.inconclusive:
@@ -169,6 +187,64 @@ def best_of(certs: dict[str, Certificate]) -> Certificate:
                key=lambda c: (not c.certified, math.inf if math.isnan(c.ratio) else c.ratio))
 
 
+def certificate_from_proof(system: System, method: str | ProofMethod, rtol: float,
+                           inv: Invariants | None = None) -> Certificate:
+    """The :class:`Certificate` of proof method ``method`` on ``system`` (the figures ``inv``
+    reported beside it, computed here when not given and formable)."""
+    proof = method if isinstance(method, ProofMethod) else get_proof(method)
+    outcome = proof.run(system, rtol)
+    if inv is None:
+        try:
+            inv = invariants(system)
+        except (ModelError, ArithmeticError, np.linalg.LinAlgError):
+            inv = None
+    nan = math.nan
+    figures = ({"alpha": inv.alpha, "beta": inv.beta, "gamma": inv.gamma, "gamma_d": inv.gamma_d}
+               if inv is not None else dict.fromkeys(("alpha", "beta", "gamma", "gamma_d"), nan))
+    return Certificate(proof.name, **figures, margin=float(outcome.margin),
+                       ratio=float(outcome.ratio), certified=bool(outcome.certified),
+                       applicable=True, inconclusive=bool(outcome.inconclusive),
+                       admissible_scale=nan, tolerance=rtol, reason=outcome.reason,
+                       proof=outcome, refuted=bool(outcome.refuted))
+
+
+def proofs_for(system: System) -> tuple[ProofMethod, ...]:
+    """The proof methods that ``"best"`` and ``compare`` try on ``system``: those whose
+    :attr:`~asymdesign.criteria.registry.ProofMethod.max_n` admits its size."""
+    return tuple(p for p in proofs() if system.n <= p.max_n)
+
+
+def _strength(cert: Certificate) -> tuple[int, float]:
+    order = {"certified": 0, "inconclusive": 1, "not certified": 2, "not applicable": 3}
+    refuted_first = 0 if cert.refuted else 1  # a proved instability is the most informative
+    return (order[cert.verdict] * 2 + (refuted_first if not cert.certified else 0),
+            math.inf if math.isnan(cert.ratio) else cert.ratio)
+
+
+def best_certificate(system: System, *, rtol: float = DEFAULT_RTOL,
+                     input_error: InputUncertainty | None = None,
+                     path: str = "auto") -> Certificate:
+    """``method="best"``: the criteria first (cheap); when none certifies, the proof methods
+    that the size admits (:func:`proofs_for`), in registration order, until one decides
+    (certified or proved unstable). Without a decision, the strongest verdict
+    (``inconclusive`` before ``not certified`` before ``not applicable``; criteria first on
+    ties). An ``input_error`` restricts ``"best"`` to the criteria, which charge it."""
+    inv = invariants(system, input_error, path=path)
+    certs = [certificate_from_invariants(inv, m, rtol) for m in names()]
+    best = best_of(dict(zip(names(), certs, strict=True)))
+    if best.certified or input_error is not None:
+        return best
+    for proof in proofs_for(system):
+        try:
+            cert = certificate_from_proof(system, proof, rtol, inv)
+        except ModelError:
+            continue
+        if cert.certified or cert.refuted:
+            return cert
+        certs.append(cert)
+    return min(certs, key=_strength)
+
+
 def certify(system: System, method: str = "best", *, rtol: float = DEFAULT_RTOL,
             input_error: InputUncertainty | None = None, path: str = "auto",
             solver: str | None = None) -> Certificate:
@@ -205,7 +281,12 @@ def certify(system: System, method: str = "best", *, rtol: float = DEFAULT_RTOL,
     if rtol < 0 or not math.isfinite(rtol):
         raise ValueError(f"rtol must be a finite non-negative number (got {rtol})")
     if method == BEST:
-        return best_of(certificates(system, rtol=rtol, input_error=input_error, path=path))
+        return best_certificate(system, rtol=rtol, input_error=input_error, path=path)
+    if method in proof_names():
+        if input_error is not None:
+            raise ModelError(f"method: the proof {method!r} is about the matrices as given; "
+                             "input_error= is not supported (use a criterion)")
+        return certificate_from_proof(system, method, rtol)
     return certificate_from_invariants(invariants(system, input_error, path=path), method, rtol)
 
 

@@ -33,8 +33,9 @@ from ..errors import ModelError
 from .rounding import RATIO_ROUNDING, fmax, proved_figures, where
 
 __all__ = ["BEST", "VERDICTS", "VERDICTS_BY_STRENGTH", "Criterion", "CriterionNames",
-           "check_method", "criteria", "criterion_interval", "decide", "get", "labels", "names",
-           "register", "unregister"]
+           "ProofMethod", "all_names", "check_method", "criteria", "criterion_interval", "decide",
+           "get", "get_proof", "labels", "names", "proof_names", "proofs", "register",
+           "register_proof", "unregister", "unregister_proof"]
 
 #: The pseudo-method that asks for every criterion and reports the strongest.
 BEST = "best"
@@ -126,8 +127,8 @@ def register(criterion: Criterion, *, replace: bool = False) -> Criterion:
     criterion wins a tie): register weaker criteria first. ``replace=True`` replaces an entry of
     the same name in place.
     """
-    if criterion.name in _REGISTRY and not replace:
-        raise ValueError(f"a criterion named {criterion.name!r} is already registered")
+    if (criterion.name in _REGISTRY and not replace) or criterion.name in _PROOFS:
+        raise ValueError(f"a method named {criterion.name!r} is already registered")
     _REGISTRY[criterion.name] = criterion
     return criterion
 
@@ -159,17 +160,115 @@ def get(name: str) -> Criterion:
 
 
 def labels() -> dict[str, str]:
-    """``{name: label}`` of the registered criteria, plus ``"best"``."""
+    """``{name: label}`` of the registered criteria and proofs, plus ``"best"``."""
     out = {c.name: c.label for c in _REGISTRY.values()}
+    out.update({p.name: p.label for p in _PROOFS.values()})
     out[BEST] = BEST
     return out
 
 
-def check_method(method: str, allow_best: bool = True) -> None:
-    """``ValueError`` unless ``method`` is a registered criterion (or ``"best"``)."""
-    allowed = (*names(), BEST) if allow_best else names()
+def check_method(method: str, allow_best: bool = True, allow_proofs: bool = True) -> None:
+    """``ValueError`` unless ``method`` is a registered criterion (or proof, or ``"best"``)."""
+    allowed = all_names() if allow_proofs else names()
+    if allow_best:
+        allowed = (*allowed, BEST)
     if method not in allowed:
         raise ValueError(f"unknown method {method!r}; choose one of {', '.join(allowed)}")
+
+
+# ---------------------------------------------------------------------------------------------
+# the second kind of entry: proofs that operate on the System itself
+# ---------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class ProofMethod:
+    """A verified proof that works on the system's matrices rather than on its figures.
+
+    Criteria (:class:`Criterion`) are closed-form functions of ``alpha, beta, gamma, gamma_d``
+    that scale to sparse systems of any size; a proof decides from the matrices themselves
+    (e.g. a generalized Lyapunov certificate, eigenvalue enclosures) and costs a dense
+    factorization or more, so it has a size limit.
+
+    Attributes
+    ----------
+    name, label, short_label : str
+        As for :class:`Criterion`.
+    condition : str
+        What is proved, in plain text.
+    run : callable
+        ``run(system, rtol) -> outcome`` where the outcome has ``certified``, ``inconclusive``,
+        ``refuted`` (proved unstable), ``ratio``, ``margin`` and ``reason`` attributes and a
+        ``to_dict()`` method. ``ModelError`` for a system it cannot take.
+    max_n : int
+        Largest ``n`` that ``method="best"`` and ``compare`` try it on (an explicit
+        ``method=name`` is limited by the proof itself).
+    source : str
+        Where it is stated and proved (a section of docs/theory.md).
+    color : str
+        Matplotlib colour in charts.
+    """
+
+    name: str
+    label: str
+    short_label: str
+    condition: str
+    run: Callable[..., Any]
+    max_n: int
+    source: str = ""
+    color: str = "tab:gray"
+
+    def to_dict(self) -> dict[str, Any]:
+        """The descriptive fields (the function is left out)."""
+        return {"name": self.name, "label": self.label, "short_label": self.short_label,
+                "condition": self.condition, "max_n": self.max_n, "source": self.source,
+                "color": self.color}
+
+    def __post_init__(self) -> None:
+        if not (isinstance(self.name, str) and self.name.isidentifier()
+                and self.name != BEST):
+            raise ValueError(f"proof name must be an identifier other than {BEST!r} "
+                             f"(got {self.name!r})")
+
+
+_PROOFS: dict[str, ProofMethod] = {}
+
+
+def register_proof(proof: ProofMethod, *, replace: bool = False) -> ProofMethod:
+    """Add ``proof`` to the proof registry (tried by ``"best"`` in registration order)."""
+    if (proof.name in _PROOFS and not replace) or proof.name in _REGISTRY:
+        raise ValueError(f"a method named {proof.name!r} is already registered")
+    _PROOFS[proof.name] = proof
+    return proof
+
+
+def unregister_proof(name: str) -> None:
+    """Remove a proof method."""
+    if name not in _PROOFS:
+        raise KeyError(name)
+    del _PROOFS[name]
+
+
+def proofs() -> tuple[ProofMethod, ...]:
+    """The registered proof methods, in registration order."""
+    return tuple(_PROOFS.values())
+
+
+def proof_names() -> tuple[str, ...]:
+    """Names of the registered proof methods."""
+    return tuple(_PROOFS)
+
+
+def get_proof(name: str) -> ProofMethod:
+    """The proof method called ``name`` (``ModelError`` naming the choices otherwise)."""
+    try:
+        return _PROOFS[name]
+    except (KeyError, TypeError):
+        raise ModelError(f"method: unknown proof {name!r}; choose one of "
+                         f"{', '.join(proof_names())}") from None
+
+
+def all_names() -> tuple[str, ...]:
+    """Criteria, then proofs: every method ``certify`` takes besides ``"best"``."""
+    return names() + proof_names()
 
 
 class CriterionNames(Sequence[str]):
