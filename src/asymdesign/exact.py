@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 import scipy.linalg as la
 
-from .criteria import DEFAULT_RTOL, METHODS, Certificate, best_of, certificates, certify
+from .criteria import DEFAULT_RTOL, METHODS, Certificate, certificates, certify, strongest
 from .deprecation import renamed_keyword
 from .scan import CriterionLimit, scan_limit
 from .sparse import SparseSpectrumEstimate
@@ -168,11 +168,18 @@ class Comparison:
         }
 
 
-def compare(system: System, *, rtol: float = DEFAULT_RTOL) -> Comparison:
-    """Run every certificate and the exact spectral abscissa on ``system``."""
-    certs = certificates(system, rtol=rtol)
+def compare(system: System, *, rtol: float = DEFAULT_RTOL, proofs: bool = True) -> Comparison:
+    """Run every certificate and the exact spectral abscissa on ``system``.
+
+    The criteria, then (``proofs=True``, default) the proof methods whose size limit admits
+    ``system`` (``asymdesign.criteria.proofs_for``); ``best`` is chosen by the rule of
+    ``certify(..., "best")`` (``asymdesign.criteria.strongest``).
+    """
+    certs = certificates(system, rtol=rtol, proofs=proofs)
+    crit = [c for m, c in certs.items() if m in METHODS]
+    proved = [c for m, c in certs.items() if m not in METHODS]
     sa = spectral_abscissa(system)
-    return Comparison(system.n, certs, best_of(certs), sa, sa < 0.0)
+    return Comparison(system.n, certs, strongest(crit, proved), sa, sa < 0.0)
 
 
 # ---------------------------------------------------------------------------------------------

@@ -51,13 +51,24 @@ from typing import Any
 import numpy as np
 
 from .batch import BATCH_METHODS, evaluate
-from .criteria import DEFAULT_RTOL, VERDICTS
+from .criteria import (
+    DEFAULT_RTOL,
+    VERDICTS,
+    CriterionNames,
+    InputUncertainty,
+    get_proof,
+    proof_names,
+)
 from .errors import ItemError, ModelError
+from .system import System
 
 __all__ = ["SweepResult", "SweepStudy", "load_sweep_study", "sweep"]
 
 #: Default number of grid points certified per chunk (one ``certify_batch`` call or Dask task).
 DEFAULT_CHUNK_SIZE = 65536
+#: The methods a sweep takes: the batched criteria, ``"best"`` (every criterion), and the
+#: proof methods (run point by point beside the criteria; far slower than the batch).
+SWEEP_METHODS = CriterionNames(with_best=True, with_proofs=True)
 _DISTRIBUTED_HINT = "install asymdesign[distributed] (pip install 'asymdesign[distributed]')"
 
 
@@ -374,8 +385,10 @@ def _axes(grid: Any, names: tuple[str, ...]) -> dict[str, np.ndarray]:
 # chunks
 # ---------------------------------------------------------------------------------------------
 def _run_chunk(model: Any, names: tuple[str, ...], axes: tuple[np.ndarray, ...],
-               start: int, stop: int, rtol: float, exact: bool) -> dict[str, Any]:
-    """Certify grid points ``start..stop-1`` (C order); compact arrays (verdicts as codes)."""
+               start: int, stop: int, rtol: float, exact: bool, proof: str | None = None
+               ) -> dict[str, Any]:
+    """Certify grid points ``start..stop-1`` (C order); compact arrays (verdicts as codes).
+    With ``proof`` (a proof method's name) that proof runs on every valid point too."""
     shape = tuple(len(a) for a in axes)
     idx = np.unravel_index(np.arange(start, stop), shape)
     values = {nm: ax[i] for nm, ax, i in zip(names, axes, idx, strict=True)}
@@ -399,7 +412,35 @@ def _run_chunk(model: Any, names: tuple[str, ...], axes: tuple[np.ndarray, ...],
         out[f"margin_{m}"] = res.margin[m]
         out[f"code_{m}"] = res.verdict_codes(m)
     out["abscissa"] = absc
+    if proof is not None:
+        errors = None if formation is None else formation(values)
+        out.update(_proof_columns(proof, M, Kd, Kp, res.status, errors, rtol, k))
     return out
+
+
+def _proof_columns(proof: str, M: Any, Kd: Any, Kp: Any, status: np.ndarray,
+                   errors: Mapping[str, np.ndarray] | None, rtol: float, k: int
+                   ) -> dict[str, np.ndarray]:
+    """``ratio_``, ``margin_`` and ``code_`` columns of a proof method, one point at a time
+    (a proof is not vectorized); invalid points keep the code of ``"invalid"``."""
+    method = get_proof(proof)
+    M, Kd, Kp = (np.broadcast_to(np.asarray(X, dtype=np.float64),
+                                 (k, *np.shape(X)[-2:])) for X in (M, Kd, Kp))
+    ratio, margin = np.full(k, np.inf), np.full(k, -np.inf)
+    code = np.full(k, VERDICTS.index("invalid"), dtype=np.int8)
+    for i in np.flatnonzero(np.asarray(status) == 0):
+        err = None
+        if errors is not None:
+            err = InputUncertainty(**{key: float(np.broadcast_to(v, (k,))[i])
+                                      for key, v in errors.items()})
+        try:
+            outcome = method.run(System(M[i], Kd[i], Kp[i]), rtol, err)
+        except ModelError:
+            continue
+        ratio[i], margin[i] = outcome.ratio, outcome.margin
+        code[i] = VERDICTS.index("certified" if outcome.certified else
+                                 "inconclusive" if outcome.inconclusive else "not certified")
+    return {f"ratio_{proof}": ratio, f"margin_{proof}": margin, f"code_{proof}": code}
 
 
 def _chunks(total: int, chunk_size: int) -> list[tuple[int, int]]:
@@ -419,16 +460,18 @@ def _progress(show: bool | None, n_chunks: int, total: int):
     return tqdm(total=total, unit="pt", unit_scale=True, desc="sweep", file=sys.stderr)
 
 
-def _run_local(model, names, axes, chunks, rtol, exact, bar) -> list[dict[str, Any]]:
+def _run_local(model, names, axes, chunks, rtol, exact, bar, proof=None
+               ) -> list[dict[str, Any]]:
     out = []
     for a, b in chunks:
-        out.append(_run_chunk(model, names, axes, a, b, rtol, exact))
+        out.append(_run_chunk(model, names, axes, a, b, rtol, exact, proof))
         if bar is not None:
             bar.update(b - a)
     return out
 
 
-def _run_dask(client: Any, model, names, axes, chunks, rtol, exact, bar) -> list[dict[str, Any]]:
+def _run_dask(client: Any, model, names, axes, chunks, rtol, exact, bar, proof=None
+              ) -> list[dict[str, Any]]:
     try:
         from distributed import as_completed
     except ImportError:  # pragma: no cover - dask is an optional extra
@@ -445,7 +488,7 @@ def _run_dask(client: Any, model, names, axes, chunks, rtol, exact, bar) -> list
     futures = []
     try:
         model_f = client.scatter(model, broadcast=True, hash=False)
-        futures = [client.submit(_run_chunk, model_f, names, axes, a, b, rtol, exact,
+        futures = [client.submit(_run_chunk, model_f, names, axes, a, b, rtol, exact, proof,
                                  pure=False) for a, b in chunks]
         order = {f.key: i for i, f in enumerate(futures)}
         out: list[Any] = [None] * len(futures)
@@ -479,8 +522,12 @@ def sweep(model: Any, grid: Mapping[str, Any], *, method: str = "best", exact: b
     grid : mapping str -> 1-D array_like
         Values of every parameter of the model, each exactly once; the grid is their Cartesian
         product in the mapping's order (the last parameter varies fastest in :meth:`rows`).
-    method : {"best", "shapiro", "damping_weighted"}
-        ``"best"`` reports every method and the best one; otherwise only that method.
+    method : str
+        ``"best"`` reports every criterion and the best one; a criterion's name only that
+        criterion; a proof method's name (:data:`SWEEP_METHODS`, e.g. ``"lyapunov"``) that
+        proof at every valid point (one system at a time, so far slower than the batched
+        criteria; the formation error of an affine family is charged to it as to the
+        criteria).
     exact : bool
         Also compute the spectral abscissa at every point (batched ``np.linalg.eigvals`` of the
         mass-whitened first-order matrix ``[[0, I], [-Kp~, -Kd~]]``).
@@ -512,9 +559,10 @@ def sweep(model: Any, grid: Mapping[str, Any], *, method: str = "best", exact: b
     ImportError
         ``client`` given but ``dask.distributed`` is not installed.
     """
-    if method not in BATCH_METHODS:
+    if method not in SWEEP_METHODS:
         raise ModelError(f"method: unknown method {method!r}; choose one of "
-                         f"{', '.join(BATCH_METHODS)}")
+                         f"{', '.join(SWEEP_METHODS)}")
+    proof = method if method in proof_names() else None
     if not isinstance(exact, (bool, np.bool_)):
         raise ModelError(f"exact: must be True or False (got {exact!r})")
     if not (isinstance(rtol, numbers.Real) and math.isfinite(rtol) and rtol >= 0):
@@ -533,10 +581,11 @@ def sweep(model: Any, grid: Mapping[str, Any], *, method: str = "best", exact: b
     bar = _progress(progress, len(chunks), total)
     try:
         if client is None:
-            parts = _run_local(adapter, names, axes, chunks, float(rtol), bool(exact), bar)
+            parts = _run_local(adapter, names, axes, chunks, float(rtol), bool(exact), bar,
+                               proof)
         else:
             parts = _run_dask(client, adapter, names, axes, chunks, float(rtol), bool(exact),
-                              bar)
+                              bar, proof)
     finally:
         if bar is not None:
             bar.close()
@@ -620,6 +669,6 @@ def _build_study(loc: Any, data: dict[str, Any]) -> SweepStudy:
 
     header = parse_header(loc, data, SHARED_SECTIONS)
     section = parse_sweep_section(loc, table(loc, data, "sweep", False), header.symbols,
-                                  methods=BATCH_METHODS)
+                                  methods=SWEEP_METHODS)
     return SweepStudy(header.name, header.description, parametric_system(header, loc), section.grid,
                       section.exact, section.method)

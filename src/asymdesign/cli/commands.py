@@ -11,9 +11,11 @@ import argparse
 import math
 import sys
 from collections.abc import Callable, Sequence
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
+from ..criteria import certify as certify_system
 from ..errors import ModelError
 from ..exact import compare
 from ..files import dumps_json, load_system
@@ -46,7 +48,15 @@ def certify(args: argparse.Namespace) -> int:
         comparison = compare(system, **kwargs)
     except ModelError as exc:
         return error(exc)
-    chosen = comparison.best if args.method == "best" else comparison.certificates[args.method]
+    try:
+        chosen = (comparison.best if args.method == "best" else
+                  comparison.certificates.get(args.method) or
+                  certify_system(system, args.method, **kwargs))
+    except ModelError as exc:  # a proof beyond its size limit
+        return error(exc)
+    if args.method != "best" and args.method not in comparison.certificates:
+        comparison = replace(comparison, certificates={**comparison.certificates,
+                                                       args.method: chosen})
     _emit(args, lambda: {**comparison.to_dict(), "method": args.method,
                          "certified": bool(chosen.certified)},
           lambda: text_lines(comparison, file=args.file, name=system.name,

@@ -24,7 +24,7 @@ EXIT_BROKEN_PIPE = 141  # 128 + SIGPIPE, what a shell reports for a process kill
 
 PROG = "asymdesign"
 #: ``--method`` choices: ``best`` and every registered criterion (a live view of the registry).
-METHOD_CHOICES = CriterionNames(with_best=True, best_first=True)
+METHOD_CHOICES = CriterionNames(with_best=True, best_first=True, with_proofs=True)
 #: Default number of sampled head angles of ``asymdesign grasp wedge``.
 WEDGE_N = 41
 

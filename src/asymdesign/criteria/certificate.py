@@ -10,6 +10,7 @@ interval touches 1 is ``inconclusive``, never ``certified``.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 from typing import Any
 
@@ -37,7 +38,7 @@ from .registry import (
 
 __all__ = ["DEFAULT_RTOL", "METHODS", "Certificate", "best_certificate", "best_of",
            "certificate_from_invariants", "certificate_from_proof", "certificates", "certify",
-           "min_damping_scale", "proofs_for"]
+           "min_damping_scale", "proofs_for", "strongest"]
 
 #: The registered criteria, weakest first (a live view of the registry).
 METHODS = CriterionNames()
@@ -172,12 +173,22 @@ def certificate_from_invariants(inv: Invariants, method: str | Criterion,
 
 def certificates(system: System, *, rtol: float = DEFAULT_RTOL,
                  input_error: InputUncertainty | None = None,
-                 path: str = "auto", solver: str | None = None) -> dict[str, Certificate]:
+                 path: str = "auto", solver: str | None = None,
+                 proofs: bool = False) -> dict[str, Certificate]:
     """Every sound certificate of ``system``, keyed by method (invariants computed once);
-    ``path`` as for :func:`certify` (``solver=`` is its deprecated former name)."""
+    ``path`` as for :func:`certify` (``solver=`` is its deprecated former name). With
+    ``proofs=True`` the proof methods that the size admits (:func:`proofs_for`) follow the
+    criteria (a proof that refuses the system, ``ModelError``, is left out)."""
     path = renamed_keyword("certificates", "solver", "path", solver, path)
     inv = invariants(system, input_error, path=path)
-    return {m: certificate_from_invariants(inv, m, rtol) for m in names()}
+    out = {m: certificate_from_invariants(inv, m, rtol) for m in names()}
+    if proofs:
+        for proof in proofs_for(system):
+            try:
+                out[proof.name] = certificate_from_proof(system, proof, rtol, inv, input_error)
+            except ModelError:
+                continue
+    return out
 
 
 def best_of(certs: dict[str, Certificate]) -> Certificate:
@@ -188,11 +199,13 @@ def best_of(certs: dict[str, Certificate]) -> Certificate:
 
 
 def certificate_from_proof(system: System, method: str | ProofMethod, rtol: float,
-                           inv: Invariants | None = None) -> Certificate:
+                           inv: Invariants | None = None,
+                           input_error: InputUncertainty | None = None) -> Certificate:
     """The :class:`Certificate` of proof method ``method`` on ``system`` (the figures ``inv``
-    reported beside it, computed here when not given and formable)."""
+    reported beside it, computed here when not given and formable); ``input_error`` is passed
+    to the proof (:class:`~asymdesign.criteria.registry.ProofMethod`)."""
     proof = method if isinstance(method, ProofMethod) else get_proof(method)
-    outcome = proof.run(system, rtol)
+    outcome = proof.run(system, rtol, input_error)
     if inv is None:
         try:
             inv = invariants(system)
@@ -221,28 +234,42 @@ def _strength(cert: Certificate) -> tuple[int, float]:
             math.inf if math.isnan(cert.ratio) else cert.ratio)
 
 
+def strongest(criteria_certs: Sequence[Certificate],
+              proof_certs: Sequence[Certificate] = ()) -> Certificate:
+    """The one rule of ``"best"``: a certifying criterion (:func:`best_of` among the
+    criteria), else the first proof that decides (certified, or proved unstable), else the
+    strongest verdict (``inconclusive`` before ``not certified`` before ``not applicable``;
+    criteria first on ties)."""
+    crit = best_of({c.method: c for c in criteria_certs})
+    if crit.certified:
+        return crit
+    for cert in proof_certs:
+        if cert.certified or cert.refuted:
+            return cert
+    return min([crit, *proof_certs], key=_strength)
+
+
 def best_certificate(system: System, *, rtol: float = DEFAULT_RTOL,
                      input_error: InputUncertainty | None = None,
                      path: str = "auto") -> Certificate:
     """``method="best"``: the criteria first (cheap); when none certifies, the proof methods
     that the size admits (:func:`proofs_for`), in registration order, until one decides
-    (certified or proved unstable). Without a decision, the strongest verdict
-    (``inconclusive`` before ``not certified`` before ``not applicable``; criteria first on
-    ties). An ``input_error`` restricts ``"best"`` to the criteria, which charge it."""
+    (:func:`strongest`). Every method charges ``input_error``; a proof that cannot is
+    skipped."""
     inv = invariants(system, input_error, path=path)
     certs = [certificate_from_invariants(inv, m, rtol) for m in names()]
-    best = best_of(dict(zip(names(), certs, strict=True)))
-    if best.certified or input_error is not None:
-        return best
+    if best_of({c.method: c for c in certs}).certified:
+        return strongest(certs)
+    tried: list[Certificate] = []
     for proof in proofs_for(system):
         try:
-            cert = certificate_from_proof(system, proof, rtol, inv)
+            cert = certificate_from_proof(system, proof, rtol, inv, input_error)
         except ModelError:
             continue
+        tried.append(cert)
         if cert.certified or cert.refuted:
-            return cert
-        certs.append(cert)
-    return min(certs, key=_strength)
+            break
+    return strongest(certs, tried)
 
 
 def certify(system: System, method: str = "best", *, rtol: float = DEFAULT_RTOL,
@@ -283,10 +310,7 @@ def certify(system: System, method: str = "best", *, rtol: float = DEFAULT_RTOL,
     if method == BEST:
         return best_certificate(system, rtol=rtol, input_error=input_error, path=path)
     if method in proof_names():
-        if input_error is not None:
-            raise ModelError(f"method: the proof {method!r} is about the matrices as given; "
-                             "input_error= is not supported (use a criterion)")
-        return certificate_from_proof(system, method, rtol)
+        return certificate_from_proof(system, method, rtol, input_error=input_error)
     return certificate_from_invariants(invariants(system, input_error, path=path), method, rtol)
 
 

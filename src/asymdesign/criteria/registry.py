@@ -195,9 +195,12 @@ class ProofMethod:
     condition : str
         What is proved, in plain text.
     run : callable
-        ``run(system, rtol) -> outcome`` where the outcome has ``certified``, ``inconclusive``,
-        ``refuted`` (proved unstable), ``ratio``, ``margin`` and ``reason`` attributes and a
-        ``to_dict()`` method. ``ModelError`` for a system it cannot take.
+        ``run(system, rtol, input_error) -> outcome`` where the outcome has ``certified``,
+        ``inconclusive``, ``refuted`` (proved unstable), ``ratio``, ``margin`` and ``reason``
+        attributes and a ``to_dict()`` method; ``input_error`` is ``None`` or an
+        :class:`~asymdesign.criteria.InputUncertainty` whose spectral-norm bounds the proof
+        must cover (each entry of an error is at most its spectral norm). ``ModelError`` for a
+        system (or an input error) it cannot take.
     max_n : int
         Largest ``n`` that ``method="best"`` and ``compare`` try it on (an explicit
         ``method=name`` is limited by the proof itself).
@@ -275,14 +278,17 @@ class CriterionNames(Sequence[str]):
     """A live, read-only view of the registered names (``METHODS``): ``in``, iteration,
     indexing and comparison with tuples see criteria registered after import."""
 
-    def __init__(self, with_best: bool = False, best_first: bool = False) -> None:
+    def __init__(self, with_best: bool = False, best_first: bool = False,
+                 with_proofs: bool = False) -> None:
         self._with_best = with_best
         self._best_first = best_first
+        self._with_proofs = with_proofs
 
     def _names(self) -> tuple[str, ...]:
+        base = all_names() if self._with_proofs else names()
         if not self._with_best:
-            return names()
-        return (BEST, *names()) if self._best_first else (*names(), BEST)
+            return base
+        return (BEST, *base) if self._best_first else (*base, BEST)
 
     def __getitem__(self, i: Any) -> Any:
         return self._names()[i]

@@ -10,7 +10,8 @@ from .lyapunov import (
     lyapunov_proof,
     prove_lyapunov,
     residual_matrix,
+    solve_lyapunov,
 )
 
-__all__ = ["LYAPUNOV", "LYAPUNOV_BEST_N", "LYAPUNOV_MAX_N", "LyapunovProof", "lyapunov_candidate", "lyapunov_proof",
-           "prove_lyapunov", "residual_matrix"]
+__all__ = ["LYAPUNOV", "LYAPUNOV_BEST_N", "LYAPUNOV_MAX_N", "LyapunovProof", "lyapunov_candidate",
+           "lyapunov_proof", "prove_lyapunov", "residual_matrix", "solve_lyapunov"]

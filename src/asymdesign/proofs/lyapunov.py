@@ -46,8 +46,9 @@ from ..rigorous import (
 )
 from ..system import System, as_dense
 
-__all__ = ["LYAPUNOV", "LYAPUNOV_BEST_N", "LYAPUNOV_MAX_N", "LyapunovProof", "lyapunov_candidate", "lyapunov_proof",
-           "prove_lyapunov", "residual_matrix", "solve_lyapunov"]
+__all__ = ["LYAPUNOV", "LYAPUNOV_BEST_N", "LYAPUNOV_MAX_N", "LyapunovProof", "componentwise_errors",
+           "lyapunov_candidate",
+           "lyapunov_proof", "prove_lyapunov", "residual_matrix", "solve_lyapunov"]
 
 #: Largest ``n`` that :func:`lyapunov_proof` accepts by default: the candidate solves a dense
 #: ``2n x 2n`` Lyapunov equation (Schur decomposition, about ``25 (2n)^3`` flops).
@@ -364,7 +365,7 @@ def _failed(reason: str, t0: float) -> LyapunovProof:
 
 
 def lyapunov_proof(system: System, *, rtol: float = 0.0, max_n: int = LYAPUNOV_MAX_N,
-                   X: np.ndarray | None = None) -> LyapunovProof:
+                   X: np.ndarray | None = None, input_error: Any = None) -> LyapunovProof:
     """The generalized Lyapunov certificate of ``system`` as entered (module docstring).
 
     Parameters
@@ -378,6 +379,10 @@ def lyapunov_proof(system: System, *, rtol: float = 0.0, max_n: int = LYAPUNOV_M
         Size limit (default :data:`LYAPUNOV_MAX_N`).
     X : ndarray, optional
         A candidate from elsewhere (default :func:`lyapunov_candidate`).
+    input_error : InputUncertainty, optional
+        Spectral-norm bounds on errors of ``Ks``, ``Ka``, ``Kd`` and ``G``; each entry of an
+        error matrix is at most its spectral norm, so ``E_Kp = (Ks + Ka) 1 1^T`` and
+        ``E_Kd = (Kd + G) 1 1^T`` bound them componentwise (:func:`prove_lyapunov`).
 
     Raises
     ------
@@ -395,12 +400,31 @@ def lyapunov_proof(system: System, *, rtol: float = 0.0, max_n: int = LYAPUNOV_M
             X = lyapunov_candidate(M, Kd, Kp)
         except (la.LinAlgError, ValueError) as exc:
             return _failed(f"no candidate X: the Lyapunov solver failed ({exc})", t0)
-    proof = prove_lyapunov(M, Kd, Kp, np.asarray(X, dtype=np.float64), rtol=rtol)
+    E_Kd, E_Kp = componentwise_errors(input_error, system.n)
+    proof = prove_lyapunov(M, Kd, Kp, np.asarray(X, dtype=np.float64), rtol=rtol, E_Kd=E_Kd,
+                           E_Kp=E_Kp)
     return LyapunovProof(**{**proof.to_dict(), "seconds": time.perf_counter() - t0})
 
 
-def _run(system: System, rtol: float) -> LyapunovProof:
-    return lyapunov_proof(system, rtol=rtol)
+def componentwise_errors(input_error: Any, n: int
+                         ) -> tuple[np.ndarray | None, np.ndarray | None]:
+    """Componentwise bounds ``(E_Kd, E_Kp)`` from an ``InputUncertainty`` (``None`` for none):
+    ``|E_ij| <= ||E||_2``, so a spectral-norm bound ``e`` is the matrix ``e 1 1^T``; the
+    symmetric and skew parts add (rounded up)."""
+    if input_error is None:
+        return None, None
+    up = 1.0 + 4.0 * 2.0 ** -53
+    e_kp = (float(input_error.Ks) + float(input_error.Ka)) * up
+    e_kd = (float(input_error.Kd) + float(input_error.G)) * up
+    # a negative or NaN "bound" is no bound: charge infinity (no proof), never less
+    e_kp = e_kp if e_kp >= 0.0 and min(input_error.Ks, input_error.Ka) >= 0.0 else math.inf
+    e_kd = e_kd if e_kd >= 0.0 and min(input_error.Kd, input_error.G) >= 0.0 else math.inf
+    ones = np.ones((n, n))
+    return (e_kd * ones if e_kd else None), (e_kp * ones if e_kp else None)
+
+
+def _run(system: System, rtol: float, input_error: Any = None) -> LyapunovProof:
+    return lyapunov_proof(system, rtol=rtol, input_error=input_error)
 
 
 #: The registry entry (``certify(system, method="lyapunov")``).

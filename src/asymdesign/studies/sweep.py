@@ -30,9 +30,9 @@ _LIMITS_HEADER = ["limit", "value", "bracket_lo", "bracket_hi", "tolerance", "no
 
 def sweep_options(ctx: AnalysisContext, psys: Any) -> dict[str, Any]:
     """The options of a ``sweep`` analysis, built when the study file loads."""
-    from ..batch import BATCH_METHODS
+    from ..sweep import SWEEP_METHODS
 
-    o = parse_sweep_analysis(ctx, methods=BATCH_METHODS)
+    o = parse_sweep_analysis(ctx, methods=SWEEP_METHODS)
     return {"parameters": o["parameters"], "fixed": {n: v[1] for n, v in o["fixed"].items()},
             "system": substituted(psys, o["fixed"]), "method": o["method"],
             "exact": o["exact"], "refine": o["refine"], "xtol": o["xtol"]}
