@@ -34,7 +34,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
      "deprecation"),
     ("system", "sparse", "spectrum", "files", "io"),
     ("criteria",),
-    ("exact", "batch", "stacked", "rational"),
+    ("exact", "batch", "stacked", "rational", "proofs"),
     ("symbolic", "plot", "examples"),
     ("sweep", "design"),
     ("grasp",),
