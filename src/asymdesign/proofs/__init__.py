@@ -1,5 +1,5 @@
-"""Verified stability proofs operating on the System: Lyapunov certificates, eigenvalue enclosures,
-proofs over parameter sets."""
+"""Verified stability proofs operating on the System: Lyapunov certificates, eigenvalue
+enclosures, proofs over parameter sets."""
 
 from .enclosure import DEFAULT_MAX_PREC as DEFAULT_MAX_PREC
 from .enclosure import ENCLOSURE_MAX_N as ENCLOSURE_MAX_N
