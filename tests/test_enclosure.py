@@ -115,6 +115,21 @@ def test_one_dof_closed_form(m, d, k):
         assert enc.abscissa_lo <= 0.0 <= enc.abscissa_hi
 
 
+@pytest.mark.parametrize(("m", "d", "k"), [
+    (1e-150, 1.0, 1e150),   # eigenvalues near 1e150: the companion is scaled by 2^-s exactly
+    (1.0, 1e-30, 1e-60),    # eigenvalues near 1e-30
+    (1e-300, 1.0, 1e300),   # M^{-1} Kp overflows floats: no balancing, still proved
+    (1.0, 1e-200, 1.0),     # Re = -5e-201 beside Im = +-1: needs many more bits
+])
+def test_extreme_scales(m, d, k):
+    enc = enclosure(system(m, d, k))
+    assert enc.stable is True
+    roots = quadratic_roots(m, d, k)
+    exact = max(mpmath.re(r) for r in roots)
+    assert enc.abscissa_lo <= exact <= enc.abscissa_hi
+    assert all(contains(enc, r, slack=0.0) for r in roots)
+
+
 def test_flutter_closed_form():
     """M = I, Kd = d I, Kp = [[k, nu], [-nu, k]]: lambda^2 + d lambda + k +- i nu = 0."""
     for d, k, nu in [(0.4, 2.0, 0.3), (0.4, 2.0, 1.0), (2.0, 0.5, 3.0)]:

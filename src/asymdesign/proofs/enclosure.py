@@ -218,12 +218,24 @@ def _balance_exponents(F: np.ndarray, sweeps: int = 30) -> np.ndarray:
             changed = True
         if not changed:
             break
-    return np.clip(k, -400, 400)
+    return np.clip(k, -4000, 4000)
+
+
+def _magnitude(x) -> int | None:
+    """``e`` with ``2^(e-1) <= |mid(x)| < 2^e`` for an Arb ``x`` (``None`` when it is 0)."""
+    man, exp = (int(v) for v in x.mid().man_exp())
+    return None if man == 0 else exp + abs(man).bit_length()
 
 
 def _companion(flint, M: np.ndarray, Kd: np.ndarray, Kp: np.ndarray):
-    """The ball matrix ``D^{-1} F D`` for ``F = [[0, I], [-M^{-1} Kp, -M^{-1} Kd]]`` and an exact
-    power-of-two diagonal ``D``, at the current precision.
+    """``(G, s)``: the ball matrix ``G = 2^-s D^{-1} F D`` for
+    ``F = [[0, I], [-M^{-1} Kp, -M^{-1} Kd]]``, an exact power-of-two diagonal ``D`` and an
+    integer ``s`` that brings the largest entry near 1, at the current precision. The
+    eigenvalues of ``F`` are ``2^s`` times those of ``G``, exactly.
+
+    The scaling matters: Arb's eigensolver fails to isolate the eigenvalues of, e.g.,
+    ``2^100 [[0, 1], [-1, -1]]``, which it isolates at once without the factor. The balancing is
+    skipped when the float approximation of ``F`` used to choose ``D`` overflows.
 
     Raises ``ZeroDivisionError`` when the ball solve cannot prove ``M`` nonsingular at this
     precision.
@@ -244,7 +256,7 @@ def _companion(flint, M: np.ndarray, Kd: np.ndarray, Kp: np.ndarray):
             Xf = np.zeros_like(rhs)
     Ff = np.block([[np.zeros((n, n)), np.eye(n)], [-Xf]])
     k = _balance_exponents(Ff) if np.all(np.isfinite(Ff)) else np.zeros(2 * n, dtype=np.int64)
-    zero = arb(0)
+    zero, two = arb(0), arb(2)
     rows = []
     for i in range(2 * n):
         row = []
@@ -254,10 +266,13 @@ def _companion(flint, M: np.ndarray, Kd: np.ndarray, Kp: np.ndarray):
             else:
                 entry = -X[i - n][j]
             if entry is not zero and k[j] != k[i]:
-                entry = entry * arb(2.0 ** int(k[j] - k[i]))  # exact: a power of two
+                entry = entry * two ** int(k[j] - k[i])  # exact: a power of two
             row.append(entry)
         rows.append(row)
-    return arb_mat(rows)
+    sizes = [e for row in rows for x in row if (e := _magnitude(x)) is not None]
+    scale = max(sizes) if sizes else 0
+    G = arb_mat(rows)
+    return (G * two ** -scale if scale else G), scale
 
 
 def _groups(balls: list) -> list[list[int]]:
@@ -321,14 +336,16 @@ def _eig_attempt(flint, M: np.ndarray, Kd: np.ndarray, Kp: np.ndarray) -> _Attem
     """Enclose the eigenvalues of the ball companion at the current precision; ``None`` when
     flint could neither isolate nor cluster them (or could not prove ``M`` nonsingular)."""
     try:
-        F = flint.acb_mat(_companion(flint, M, Kd, Kp))
+        G, scale = _companion(flint, M, Kd, Kp)
     except ZeroDivisionError:
         return None
+    G = flint.acb_mat(G)
+    factor = flint.arb(2) ** scale  # exact
     try:
-        balls = F.eig()
+        balls = [b * factor for b in G.eig()]
     except ValueError:  # could not isolate: allow overlapping balls (Rump's clusters)
         try:
-            balls = F.eig(multiple=True)
+            balls = [b * factor for b in G.eig(multiple=True)]
         except ValueError:
             return None
         return _summarize(flint, balls, _groups(balls), "clusters")
@@ -383,7 +400,7 @@ def enclosure(system: System, *, prec: int | None = None, max_prec: int = DEFAUL
     The matrices are those *as entered* (``system.entered("M")``, ``system.entered("Kd")``,
     ``system.Kp``) and every float is taken exactly. ``M^{-1} [Kp, Kd]`` is a rigorous ball
     solve (a diagonal ``M`` divides rows), the companion is balanced by an exact power-of-two
-    diagonal similarity, and the eigenvalues are enclosed by Arb's verified eigensolver
+    diagonal similarity and scaled by an exact power of two, and the eigenvalues are enclosed by Arb's verified eigensolver
     (``acb_mat_eig_simple``, van der Hoeven–Mourrain; when the eigenvalues cannot be isolated,
     ``acb_mat_eig_multiple``, S. M. Rump, "Computational error bounds for multiple or nearly
     multiple eigenvalues", *Linear Algebra Appl.* 324 (2001)).
