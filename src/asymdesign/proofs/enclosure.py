@@ -43,6 +43,10 @@ DEFAULT_MAX_PREC = 848
 #: with their multiplicities (milliseconds for ``n <= 8``, about 0.1 s at ``n = 16``).
 POLYNOMIAL_MAX_N = 16
 
+#: Up to this ``n`` a failure to isolate the eigenvalues is followed at once by the cluster
+#: algorithm at the same precision; above it, by one doubling of the precision first.
+CLUSTERS_AT_ONCE_N = 20
+
 #: Starting precision when ``prec`` is not given: double precision, enough for most ``n <= 30``.
 _START_PREC = 53
 
@@ -332,9 +336,11 @@ def _summarize(flint, balls: list, groups: list[list[int]], method: str) -> _Att
     return _Attempt(lo, hi, method, len(groups), mids, radii)
 
 
-def _eig_attempt(flint, M: np.ndarray, Kd: np.ndarray, Kp: np.ndarray) -> _Attempt | None:
+def _eig_attempt(flint, M: np.ndarray, Kd: np.ndarray, Kp: np.ndarray, *,
+                 clusters: bool = True) -> _Attempt | None:
     """Enclose the eigenvalues of the ball companion at the current precision; ``None`` when
-    flint could neither isolate nor cluster them (or could not prove ``M`` nonsingular)."""
+    flint could neither isolate nor (with ``clusters``) cluster them, or could not prove ``M``
+    nonsingular."""
     try:
         G, scale = _companion(flint, M, Kd, Kp)
     except ZeroDivisionError:
@@ -344,6 +350,8 @@ def _eig_attempt(flint, M: np.ndarray, Kd: np.ndarray, Kp: np.ndarray) -> _Attem
     try:
         balls = [b * factor for b in G.eig()]
     except ValueError:  # could not isolate: allow overlapping balls (Rump's clusters)
+        if not clusters:
+            return None
         try:
             balls = [b * factor for b in G.eig(multiple=True)]
         except ValueError:
@@ -399,22 +407,27 @@ def enclosure(system: System, *, prec: int | None = None, max_prec: int = DEFAUL
 
     The matrices are those *as entered* (``system.entered("M")``, ``system.entered("Kd")``,
     ``system.Kp``) and every float is taken exactly. ``M^{-1} [Kp, Kd]`` is a rigorous ball
-    solve (a diagonal ``M`` divides rows), the companion is balanced by an exact power-of-two
-    diagonal similarity and scaled by an exact power of two, and the eigenvalues are enclosed by Arb's verified eigensolver
-    (``acb_mat_eig_simple``, van der Hoeven–Mourrain; when the eigenvalues cannot be isolated,
-    ``acb_mat_eig_multiple``, S. M. Rump, "Computational error bounds for multiple or nearly
-    multiple eigenvalues", *Linear Algebra Appl.* 324 (2001)).
+    solve (a diagonal ``M`` divides rows); the companion is balanced by an exact power-of-two
+    diagonal similarity and scaled by an exact power of two; its eigenvalues are enclosed by
+    Arb's verified eigensolver (``acb_mat_eig_simple``, van der Hoeven–Mourrain; when the
+    eigenvalues cannot be isolated, ``acb_mat_eig_multiple``, S. M. Rump, "Computational error
+    bounds for multiple or nearly multiple eigenvalues", *Linear Algebra Appl.* 324 (2001)).
+    When both fail (a defective multiple eigenvalue) and ``n <= POLYNOMIAL_MAX_N``, the exact
+    characteristic polynomial is formed in rational arithmetic and its roots are isolated with
+    their multiplicities (``fmpz_poly.complex_roots``).
 
     **Theorem used.** On success Arb returns ``2n`` balls whose union contains every
     eigenvalue of every matrix in the input ball; isolated balls are disjoint and each contains
     exactly one eigenvalue, and a group of ``k`` overlapping balls contains exactly ``k``
-    eigenvalues. Hence ``max`` of the balls' upper real bounds bounds the abscissa from above,
+    eigenvalues (a distinct root of multiplicity ``k`` of the polynomial: its ball repeated
+    ``k`` times). Hence ``max`` of the balls' upper real bounds bounds the abscissa from above,
     and ``max`` over groups of the smallest lower real bound of the group bounds it from below.
 
     **Precision loop.** Starting at ``prec`` bits (default 53), an attempt that fails to
-    isolate is repeated with overlapping balls allowed; an attempt that fails, or whose
-    interval straddles 0, is repeated at doubled precision up to ``max_prec``. The intervals
-    of all attempts are intersected (each is proved).
+    isolate is repeated with overlapping balls allowed (at once for ``n <=
+    CLUSTERS_AT_ONCE_N``, else after one doubling of the precision failed to isolate too); an
+    attempt that fails, or whose interval contains 0, is repeated at doubled precision up to
+    ``max_prec``. The intervals of all attempts are intersected (each is proved).
 
     Parameters
     ----------
@@ -468,10 +481,18 @@ def enclosure(system: System, *, prec: int | None = None, max_prec: int = DEFAUL
     last = 0.0
     stopped_by_budget = False
     poly = None
+    failed_to_isolate = False
     while True:
         t_attempt = time.perf_counter()
         with flint.ctx.workprec(bits):  # restores the global precision on exit
-            got = _eig_attempt(flint, M, Kd, Kp)
+            # Clusters (Rump) are tried at once for small systems; for larger ones a failure
+            # to isolate is first retried at doubled precision (measured: n = 100 took four
+            # minutes at 53 bits with clusters tried after a failed isolation; an unbalanced
+            # n = 50 companion failed at 53 bits and was isolated at 106 bits in 2 s)
+            clusters = (n <= CLUSTERS_AT_ONCE_N or failed_to_isolate
+                        or min(2 * bits, max_prec) == bits)
+            got = _eig_attempt(flint, M, Kd, Kp, clusters=clusters)
+            failed_to_isolate = got is None or got.method != "isolated"
             if got is None and n <= POLYNOMIAL_MAX_N:
                 # a defective or exactly multiple eigenvalue defeats the eigensolver: fall
                 # back on the exact characteristic polynomial and its multiplicities
