@@ -25,13 +25,15 @@ import numpy as np
 from ..errors import ModelError
 from ..system import System, as_dense
 
-__all__ = ["DEFAULT_MAX_PREC", "ENCLOSURE_MAX_N", "POLYNOMIAL_MAX_N", "Enclosure", "enclosure"]
+__all__ = ["CLUSTERS_AT_ONCE_N", "DEFAULT_MAX_PREC", "ENCLOSURE_MAX_N", "POLYNOMIAL_MAX_N",
+           "Enclosure", "enclosure"]
 
 #: The largest number of degrees of freedom :func:`enclosure` accepts unless ``max_n=`` is raised.
-#: The companion is ``2n x 2n`` and the verified eigensolver costs ``O(n^3)`` ball operations:
-#: measured on one core (``benchmarks/bench_enclosure.py``) about 0.02 s at ``n = 10``, 0.15 s at
-#: ``n = 20``, 0.5 s at ``n = 30`` and 2-3 s at ``n = 50`` (which needs 106 bits), a minute
-#: around ``n = 100``.
+#: The companion is ``2n x 2n`` and the verified eigensolver costs ``O(n^3)`` ball operations.
+#: Measured on one core (``benchmarks/bench_enclosure.py``, stable random systems): 0.01 s at
+#: ``n = 5``, 0.02 s at ``n = 10``, 0.2 s at ``n = 20``, 0.6 s at ``n = 30``, 1.5 s at ``n = 40``,
+#: 3 s at ``n = 50`` and 9 s at ``n = 75`` (53 bits), 66 s at ``n = 100`` (53 bits fail to
+#: isolate, 106 bits succeed).
 ENCLOSURE_MAX_N = 50
 
 #: Default highest working precision in bits: 53 doubled four times.
