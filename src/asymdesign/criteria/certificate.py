@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -106,8 +106,11 @@ class Certificate:
     refuted: bool = False
 
     def to_dict(self) -> dict[str, Any]:
-        """Plain-Python fields (floats may be ``inf``; see ``asymdesign.files.dumps_json``)."""
-        return asdict(self)
+        """Plain-Python fields (floats may be ``inf``; see ``asymdesign.files.dumps_json``);
+        ``proof`` is the proof outcome's own ``to_dict()``."""
+        out = asdict(replace(self, proof=None))
+        out["proof"] = None if self.proof is None else self.proof.to_dict()
+        return out
 
     def _repr_html_(self) -> str:
         """HTML table for notebooks (:func:`asymdesign.report.html.certificate_html`, registered
