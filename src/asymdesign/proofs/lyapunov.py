@@ -46,8 +46,8 @@ from ..rigorous import (
 )
 from ..system import System, as_dense
 
-__all__ = ["LYAPUNOV", "LYAPUNOV_BEST_N", "LYAPUNOV_MAX_N", "LyapunovProof", "lyapunov_candidate", "lyapunov_proof",
-           "prove_lyapunov", "residual_matrix", "solve_lyapunov"]
+__all__ = ["LYAPUNOV", "LYAPUNOV_BEST_N", "LYAPUNOV_MAX_N", "LyapunovProof", "lyapunov_candidate",
+           "lyapunov_proof", "prove_lyapunov", "residual_matrix", "solve_lyapunov"]
 
 #: Largest ``n`` that :func:`lyapunov_proof` accepts by default: the candidate solves a dense
 #: ``2n x 2n`` Lyapunov equation (Schur decomposition, about ``25 (2n)^3`` flops).
