@@ -126,6 +126,7 @@ def whiten_family(family: AffineFamily, x_ref: np.ndarray | None = None) -> Whit
     normalized as described in :class:`WhitenedFamily` (Clarabel scales each semidefinite
     cone uniformly, so the blocks should be of order one).
     """
+    family.require_fixed_damping("whiten_family")
     base = family.at(np.zeros(family.dim))
     L, R = base.chol_M, base.chol_Kd
     mats = (family.K0, *family.K)

@@ -239,6 +239,7 @@ def max_parameter(family: AffineFamily, objective: Sequence[float],
         ``status`` ``"infeasible"`` when the strict criterion holds nowhere in the constraints,
         ``"unbounded"`` when ``c^T x`` is unbounded on the certified set.
     """
+    family.require_fixed_damping("max_parameter")
     method = design_method(method)
     c = checked_vector("objective", objective, family.dim)
     constraints = checked_constraints(constraints, family.dim)

@@ -605,6 +605,7 @@ def exact_optimum(
     if method not in _METHODS:
         raise ValueError(f"unknown algorithm {method!r}; choose from {', '.join(_METHODS)}")
     eps = _check_eps(eps)
+    family.require_fixed_damping("exact_optimum")  # the loss constraints use family.Kd
     dim = family.dim
     c = np.asarray(objective, dtype=np.float64).reshape(-1)
     if c.shape != (dim,) or not np.all(np.isfinite(c)):

@@ -1,10 +1,14 @@
-"""Affine design families ``Kp(x) = K0 + sum_i x_i K_i`` with fixed ``M``, ``Kd``
-(docs/theory.md, "Convexity of the certified set").
+"""Affine design families ``Kp(x) = K0 + sum_i x_i K_i`` with fixed ``M`` and, optionally, an
+affine damping ``Kd(x) = Kd + sum_i x_i D_i`` (docs/theory.md, "Convexity of the certified set";
+docs/theory.md, "Proofs over parameter sets").
 
 Convexity theorem: with ``M`` and ``Kd`` fixed and ``Kp`` affine in ``x``, the margins
 ``beta*sqrt(alpha(x)) - gamma(x)`` and ``sqrt(alpha(x)) - gamma_d(x)`` are concave in ``x``
 (``sqrt`` of the concave ``lambda_min`` minus a convex norm), so the certified set of ``x`` is
-convex and a polytope is certified once its vertices are.
+convex and a polytope is certified once its vertices are. That theorem needs a fixed ``Kd``: the
+conic designs, ``exact_optimum`` and ``certify_polytope`` refuse a family whose damping directions
+``D_i`` are not all zero (:meth:`AffineFamily.require_fixed_damping`). The Lyapunov proofs over
+parameter sets (:mod:`asymdesign.proofs.sets`) accept them.
 """
 
 from __future__ import annotations
@@ -14,10 +18,10 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-import sympy as sp
 
 from ..criteria import InputUncertainty
 from ..errors import ModelError
+from ..proofs.sets import affine_parts
 from ..symbolic.parametric import ParametricSystem
 from ..system import System
 
@@ -72,23 +76,6 @@ def formation_error(X0: np.ndarray, X: Sequence[np.ndarray], coef: Sequence[floa
     return max(4.0, k + 2.0) * _EPS * bound + n * k * _TINY
 
 
-def affine_parts(mat: sp.MatrixBase, params: Sequence[sp.Symbol],
-                 name: str) -> tuple[np.ndarray, list[np.ndarray]]:
-    """``X0`` and ``[X_i]`` with ``mat(x) = X0 + sum_i x_i X_i``; ModelError if not affine."""
-    for (i, j), e in np.ndenumerate(np.array(mat.tolist(), dtype=object)):
-        try:
-            poly = sp.Poly(sp.expand(e), *params) if params else None
-        except sp.PolynomialError:
-            poly = None
-        if params and (poly is None or poly.total_degree() > 1
-                       or not all(c.is_number for c in poly.coeffs())):
-            raise ModelError(f"{name}[{i}][{j}] = {e} is not affine in the parameters")
-    zero = dict.fromkeys(params, 0)
-    X0 = np.array(mat.subs(zero).evalf(), dtype=np.float64)
-    X = [np.array(mat.diff(p).subs(zero).evalf(), dtype=np.float64) for p in params]
-    return X0, X
-
-
 def _matrix(name: str, X: Any, n: int | None = None) -> np.ndarray:
     try:
         A = np.array(X, dtype=np.float64)
@@ -106,18 +93,24 @@ def _matrix(name: str, X: Any, n: int | None = None) -> np.ndarray:
 
 @dataclass(frozen=True)
 class AffineFamily:
-    """``M p'' + Kd p' + (K0 + sum_i x_i K_i) p = 0`` with fixed ``M`` and ``Kd``.
+    """``M p'' + (Kd + sum_i x_i D_i) p' + (K0 + sum_i x_i K_i) p = 0`` with fixed ``M``.
 
     Parameters
     ----------
     M, Kd : array_like
-        Fixed mass and damping (validated as a :class:`System` with ``Kp = K0``).
+        Fixed mass and the damping at ``x = 0`` (validated as a :class:`System` with
+        ``Kp = K0``; when the damping varies, ``Kd`` need only be a finite square matrix, and
+        ``Kd(x)`` is validated where a :class:`System` is built, :meth:`at`).
     K0 : array_like
         Stiffness at ``x = 0``.
     K : sequence of array_like
         Directions ``K_i``, one per design variable.
     names : sequence of str, optional
         Variable names (default ``x0, x1, ...``).
+    D : sequence of array_like, optional
+        Damping directions ``D_i``, one per design variable (default all zero: fixed ``Kd``).
+        Only the Lyapunov proofs over parameter sets use them; the convexity-based designs
+        refuse a varying damping (:meth:`require_fixed_damping`).
     """
 
     M: np.ndarray
@@ -125,10 +118,22 @@ class AffineFamily:
     K0: np.ndarray
     K: tuple[np.ndarray, ...]
     names: tuple[str, ...] = field(default=())
+    D: tuple[np.ndarray, ...] = field(default=())
 
     def __init__(self, M: Any, Kd: Any, K0: Any, K: Sequence[Any],
-                 names: Sequence[str] | None = None) -> None:
-        base = System(M, Kd, K0)  # validates M, Kd (symmetric positive definite) and shapes
+                 names: Sequence[str] | None = None, D: Sequence[Any] | None = None) -> None:
+        try:
+            fixed = D is None or not any(np.any(np.asarray(Di, dtype=np.float64) != 0.0)
+                                         for Di in D)
+        except (TypeError, ValueError):
+            fixed = False  # _matrix names the bad D_i below
+        if fixed:
+            base = System(M, Kd, K0)  # validates M, Kd (symmetric positive definite) and shapes
+        else:
+            # a varying damping: Kd is Kd(0), which need not be a point of the family's domain
+            # (Kd = d I with d > 0 in a box): M and the shapes are validated, Kd(x) at each
+            # System built by at(x)
+            base = System(M, M, K0)
         n = base.n
         dirs = tuple(_matrix(f"K[{i}]", Ki, n) for i, Ki in enumerate(K))
         if not dirs:
@@ -136,14 +141,24 @@ class AffineFamily:
         names = tuple(names) if names is not None else tuple(f"x{i}" for i in range(len(dirs)))
         if len(names) != len(dirs):
             raise ModelError(f"{len(names)} name(s) for {len(dirs)} direction(s)")
+        if D is None:
+            zero = np.zeros((n, n))
+            zero.setflags(write=False)
+            damp = (zero,) * len(dirs)
+        else:
+            damp = tuple(_matrix(f"D[{i}]", Di, n) for i, Di in enumerate(D))
+            if len(damp) != len(dirs):
+                raise ModelError(f"{len(damp)} damping direction(s) D for {len(dirs)} "
+                                 "design variable(s): give one D_i per variable")
         set_ = object.__setattr__
         # M and Kd as entered (a skew part within the symmetry tolerance is charged by every
         # certificate of the family's systems, not dropped)
         set_(self, "M", np.asarray(base.entered("M")))
-        set_(self, "Kd", np.asarray(base.entered("Kd")))
+        set_(self, "Kd", np.asarray(base.entered("Kd")) if fixed else _matrix("Kd", Kd, n))
         set_(self, "K0", np.asarray(base.Kp))
         set_(self, "K", dirs)
         set_(self, "names", names)
+        set_(self, "D", damp)
 
     @property
     def n(self) -> int:
@@ -153,6 +168,33 @@ class AffineFamily:
     def dim(self) -> int:
         """Number of design variables."""
         return len(self.K)
+
+    @property
+    def varying_damping(self) -> bool:
+        """Some damping direction ``D_i`` is nonzero."""
+        return any(bool(np.any(Di != 0.0)) for Di in self.D)
+
+    def require_fixed_damping(self, what: str) -> None:
+        """ModelError when ``Kd`` varies: ``what`` relies on the convexity theorem.
+
+        The margins of the criteria are concave in ``x`` only for a fixed ``Kd``
+        (docs/theory.md, "Convexity of the certified set"), so a varying damping must not be
+        silently dropped.
+        """
+        if self.varying_damping:
+            bad = [nm for nm, Di in zip(self.names, self.D, strict=True) if np.any(Di != 0.0)]
+            raise ModelError(
+                f"{what}: Kd depends on the design variable(s) {', '.join(bad)} (nonzero damping "
+                "directions D), but the convexity theorem needs fixed M and Kd; use "
+                "asymdesign.proofs.certify_interval or certify_box for such a family")
+
+    def damping(self, x: Sequence[float]) -> np.ndarray:
+        """``Kd + sum_i x_i D_i`` (``Kd`` itself when the damping is fixed)."""
+        x = self._x(x)
+        if not self.varying_damping:
+            return self.Kd
+        return self.Kd + sum((xi * Di for xi, Di in zip(x, self.D, strict=True)),
+                             np.zeros_like(self.Kd))
 
     def Kp(self, x: Sequence[float]) -> np.ndarray:
         """``K0 + sum_i x_i K_i``."""
@@ -164,7 +206,7 @@ class AffineFamily:
         """The numeric system at ``x``."""
         x = self._x(x)
         label = ", ".join(f"{nm}={v:g}" for nm, v in zip(self.names, x, strict=True))
-        return System(self.M, self.Kd, self.Kp(x), name=f"family({label})")
+        return System(self.M, self.damping(x), self.Kp(x), name=f"family({label})")
 
     __call__ = at
 
@@ -172,11 +214,14 @@ class AffineFamily:
         """Rounding bound of ``Kp(x) = K0 + sum_i x_i K_i`` formed in floating point.
 
         :func:`formation_error` for ``Ks`` and ``Ka``: the sum can cancel, so its rounding is an
-        error of the certified matrix that the certificate must cover. ``M`` and ``Kd`` are
-        used as given (no error charged).
+        error of the certified matrix that the certificate must cover. ``M`` is used as given;
+        ``Kd`` too when the damping is fixed, else ``Kd + sum_i x_i D_i`` is charged the same
+        way.
         """
-        e = formation_error(self.K0, self.K, self._x(x))
-        return InputUncertainty(Ks=e, Ka=e)
+        x = self._x(x)
+        e = formation_error(self.K0, self.K, x)
+        e_d = formation_error(self.Kd, self.D, x) if self.varying_damping else 0.0
+        return InputUncertainty(Ks=e, Kd=e_d, Ka=e)
 
     def formation_errors(self, X: Any) -> np.ndarray:
         """:meth:`input_error`'s bound at many points at once.
@@ -206,19 +251,20 @@ class AffineFamily:
 
     @classmethod
     def from_parametric(cls, psys: ParametricSystem) -> AffineFamily:
-        """The affine family of a parametric system whose ``M``, ``Kd`` are constant and whose
-        ``Kp`` is affine in the parameters; ``ModelError`` otherwise (the convexity theorem does
-        not apply)."""
-        if psys.M.free_symbols or psys.Kd.free_symbols:
-            dep = sorted(str(s) for s in psys.M.free_symbols | psys.Kd.free_symbols)
+        """The affine family of a parametric system whose ``M`` is constant and whose ``Kd``,
+        ``Kp`` are affine in the parameters; ``ModelError`` naming the matrix (and the entry)
+        otherwise. A ``Kd`` that depends on the parameters gives nonzero damping directions
+        ``D``, which the convexity-based designs refuse (:meth:`require_fixed_damping`)."""
+        if psys.M.free_symbols:
+            dep = sorted(str(s) for s in psys.M.free_symbols)
             raise ModelError(
-                f"M or Kd depend on the parameters ({', '.join(dep)}): the convexity theorem "
-                "needs fixed M and Kd"
+                f"M depends on the parameters ({', '.join(dep)}): an affine family needs a "
+                "fixed M (and the convexity theorem needs fixed M and Kd)"
             )
         K0, K = affine_parts(psys.Kp, psys.params, "Kp")
+        Kd0, D = affine_parts(psys.Kd, psys.params, "Kd")
         M = np.array(psys.M.evalf(), dtype=np.float64)
-        Kd = np.array(psys.Kd.evalf(), dtype=np.float64)
-        return cls(M, Kd, K0, K, [p.name for p in psys.params])
+        return cls(M, Kd0, K0, K, [p.name for p in psys.params], D=D)
 
 
 def _bound(v: Any, fill: float) -> np.ndarray | None:

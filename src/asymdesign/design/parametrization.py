@@ -86,7 +86,11 @@ class Parametrization:
         Kp = ca.SX(ca.DM(fam.K0))
         for i, K in enumerate(fam.K):
             Kp = Kp + x[i] * ca.DM(K)
-        F = ca.Function("family", [x], [ca.DM(fam.M), ca.DM(fam.Kd), Kp], ["p"], ["M", "Kd", "Kp"])
+        Kd = ca.SX(ca.DM(fam.Kd))
+        if fam.varying_damping:  # Kd(x) = Kd + sum_i x_i D_i (input_error charges its rounding)
+            for i, Di in enumerate(fam.D):
+                Kd = Kd + x[i] * ca.DM(Di)
+        F = ca.Function("family", [x], [ca.DM(fam.M), Kd, Kp], ["p"], ["M", "Kd", "Kp"])
         return cls(F, fam.dim, fam.n, tuple(fam.names), input_error=fam.input_error)
 
     def error(self, x: Sequence[float]) -> InputUncertainty | None:

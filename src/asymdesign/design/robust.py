@@ -135,6 +135,7 @@ def certify_polytope(family: AffineFamily | ParametricSystem, vertices: Sequence
         rounding band) leaves the polytope not certified, and the reason says so.
     """
     fam = _as_family(family)
+    fam.require_fixed_damping("certify_polytope")
     V = _vertices(vertices, fam.dim)
     used = BEST_DESIGN_CRITERION if method == "best" else method
     certs = tuple(certify(fam.at(v), used, input_error=fam.input_error(v)) for v in V)

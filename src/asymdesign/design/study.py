@@ -195,6 +195,10 @@ def run_design_study(study: DesignStudy) -> DesignResult:
         program = _compile(study)
     c, const, cons = program.c, program.const, program.constraints
     if study.problem == "max_parameter":
+        dep = sorted(str(s) for s in psys.M.free_symbols | psys.Kd.free_symbols)
+        if dep:  # from_parametric accepts an affine Kd; the convexity theorem does not
+            raise ModelError(f"M or Kd depend on the parameters ({', '.join(dep)}): the "
+                             "convexity theorem needs fixed M and Kd")
         family = AffineFamily.from_parametric(psys)
         res = convex.max_parameter(family, c, cons, method=study.method, exact=study.exact)
         return _shift_objective(res, const)
