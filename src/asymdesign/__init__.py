@@ -33,6 +33,7 @@ from .exact import (
     spectral_abscissa,
     stability_boundary,
 )
+from .proofs import BoxProof, IntervalProof, certify_box, certify_interval
 from .sweep import SweepResult, sweep
 from .system import System
 from .version import __version__
@@ -40,10 +41,12 @@ from .version import __version__
 __all__ = [
     "METHODS",
     "BatchCertificates",
+    "BoxProof",
     "Certificate",
     "Comparison",
     "DecayRate",
     "InputUncertainty",
+    "IntervalProof",
     "Invariants",
     "LyapunovResult",
     "ModelError",
@@ -53,6 +56,8 @@ __all__ = [
     "__version__",
     "certify",
     "certify_batch",
+    "certify_box",
+    "certify_interval",
     "compare",
     "decay_rate",
     "eigenvalues",
