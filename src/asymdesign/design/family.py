@@ -224,7 +224,8 @@ class AffineFamily:
         return InputUncertainty(Ks=e, Kd=e_d, Ka=e)
 
     def formation_errors(self, X: Any) -> np.ndarray:
-        """:meth:`input_error`'s bound at many points at once.
+        """:meth:`input_error`'s ``Ks``/``Ka`` bound at many points at once (the stiffness
+        only: a varying damping's bound is :meth:`input_error`'s ``Kd``).
 
         Parameters
         ----------

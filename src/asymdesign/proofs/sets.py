@@ -8,8 +8,8 @@ The family is ``M p'' + Kd(x) p' + Kp(x) p = 0`` with a fixed ``M`` and
 For a FIXED symmetric ``X``, ``W(x) = -(B^T X A(x) + A(x)^T X B)`` is affine in ``x`` (``A`` is
 linear in ``Kd``, ``Kp``; ``B = diag(I, M)`` does not depend on ``x``). The positive definite
 cone is convex, so ``W > 0`` at the ``2^d`` vertices of a box gives ``W(x) > 0`` on the whole
-box; with ``X > 0`` that proves every system of the box asymptotically stable
-(docs/theory.md, "Lyapunov certificates"). One ``X`` is computed per piece, at its centre
+box; with ``X > 0`` that proves every system of the box asymptotically stable (the
+certificate of :mod:`asymdesign.proofs.lyapunov`). One ``X`` is computed per piece, at its centre
 (:func:`asymdesign.proofs.lyapunov.lyapunov_candidate`); the vertex proofs are rigorous
 (:func:`asymdesign.proofs.lyapunov.prove_lyapunov`), with the rounding of forming
 ``Kd(v)``, ``Kp(v)`` in floating point charged componentwise (:func:`formation_bound`).
