@@ -27,8 +27,21 @@ from .lyapunov import (
     residual_matrix,
     solve_lyapunov,
 )
+from .sets import (
+    AffineData,
+    BoxProof,
+    IntervalProof,
+    affine_data,
+    affine_parts,
+    certify_box,
+    certify_interval,
+    formation_bound,
+    prove_piece,
+)
 
 __all__ = ["DEFAULT_MAX_PREC", "ENCLOSURE", "ENCLOSURE_BEST_N", "ENCLOSURE_MAX_N", "LYAPUNOV",
-           "LYAPUNOV_BEST_N", "LYAPUNOV_MAX_N", "POLYNOMIAL_MAX_N", "Enclosure", "LyapunovProof",
-           "componentwise_errors", "enclosure", "lyapunov_candidate", "lyapunov_proof",
-           "prove_lyapunov", "residual_matrix", "solve_lyapunov"]
+           "LYAPUNOV_BEST_N", "LYAPUNOV_MAX_N", "POLYNOMIAL_MAX_N", "AffineData", "BoxProof",
+           "Enclosure", "IntervalProof", "LyapunovProof", "affine_data", "affine_parts",
+           "certify_box", "certify_interval", "componentwise_errors", "enclosure",
+           "formation_bound", "lyapunov_candidate", "lyapunov_proof", "prove_lyapunov",
+           "prove_piece", "residual_matrix", "solve_lyapunov"]
