@@ -64,7 +64,7 @@ def assert_matches_certify(systems: list[ad.System], strict: bool) -> None:
             # the ratio agrees within the rounding band its figures' errors give it
             rel = 1e-9 if strict else 1e-9 + 2.0 * c.tolerance
             assert math.isclose(res.ratio[m][i], c.ratio, rel_tol=rel), (i, m, c)
-        assert res.verdict("best")[i] == ad.certify(s).verdict
+        assert res.verdict("best")[i] == ad.certify(s, proofs=False).verdict
 
 
 @pytest.mark.parametrize("n", [1, 2, 3, 4, 5, 6])
@@ -126,7 +126,7 @@ def test_error_estimates_cover_the_per_system_estimates() -> None:
                 ref = getattr(inv, f"err_{k}")
                 assert getattr(res, f"err_{k}")[i] >= 0.5 * ref, (n, i, k)
             if not near_band_edge(res, i, inv):
-                assert res.verdict("best")[i] == ad.certify(s).verdict
+                assert res.verdict("best")[i] == ad.certify(s, proofs=False).verdict
 
 
 def _mp_figures(s: ad.System, dps: int = 50) -> tuple[float, float, float, float]:
@@ -226,7 +226,7 @@ def test_getitem_is_an_ordinary_certificate() -> None:
     for method in BATCH_METHODS:
         res = ad.certify_batch(*stacks, method=method)
         for i, s in enumerate(systems):
-            c, ref = res[i], ad.certify(s, method)
+            c, ref = res[i], ad.certify(s, method, proofs=False)
             assert isinstance(c, ad.Certificate)
             assert (c.method, c.verdict) == (ref.method, ref.verdict)
             assert math.isclose(c.ratio, ref.ratio, rel_tol=1e-9)
@@ -264,7 +264,7 @@ def test_broadcast_shared_matrices_give_identical_results() -> None:
                 assert np.array_equal(getattr(shared, k), getattr(full, k)), (n, k)
             assert np.array_equal(shared.verdict(), full.verdict())
         one = ad.certify_batch(M, Kd, Kp[3])
-        assert len(one) == 1 and one[0].verdict == ad.certify(ad.System(M, Kd, Kp[3])).verdict
+        assert len(one) == 1 and one[0].verdict == ad.certify(ad.System(M, Kd, Kp[3]), proofs=False).verdict
 
 
 def test_large_n_path_matches_certify() -> None:
@@ -329,7 +329,7 @@ def test_nonfinite_and_asymmetric_entries() -> None:
         ad.certify_batch(M, Kd, Kp, invalid="mark")  # a model error, whatever `invalid`
     M[2, 0, 1] -= 1e-6 - 1e-12  # within the System rule: accepted, used symmetrized
     res = ad.certify_batch(M, Kd, Kp)
-    ref = ad.certify(ad.System(M[2], Kd[2], Kp[2]))
+    ref = ad.certify(ad.System(M[2], Kd[2], Kp[2]), proofs=False)
     assert res[2].verdict == ref.verdict and math.isclose(res[2].ratio, ref.ratio)
     with pytest.raises(ad.ModelError, match=r"^Kd contains NaN"):
         ad.certify_batch(M, np.full((2, 2), np.inf), Kp, invalid="mark")  # shared: model error

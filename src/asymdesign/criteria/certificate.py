@@ -254,14 +254,14 @@ def strongest(criteria_certs: Sequence[Certificate],
 
 def best_certificate(system: System, *, rtol: float = DEFAULT_RTOL,
                      input_error: InputUncertainty | None = None,
-                     path: str = "auto") -> Certificate:
+                     path: str = "auto", proofs: bool = True) -> Certificate:
     """``method="best"``: the criteria first (cheap); when none certifies, the proof methods
     that the size admits (:func:`proofs_for`), in registration order, until one decides
     (:func:`strongest`). Every method charges ``input_error``; a proof that cannot is
-    skipped."""
+    skipped. ``proofs=False``: the criteria only (what the batched ``"best"`` computes)."""
     inv = invariants(system, input_error, path=path)
     certs = [certificate_from_invariants(inv, m, rtol) for m in names()]
-    if best_of({c.method: c for c in certs}).certified:
+    if not proofs or best_of({c.method: c for c in certs}).certified:
         return strongest(certs)
     tried: list[Certificate] = []
     for proof in proofs_for(system):
@@ -277,7 +277,7 @@ def best_certificate(system: System, *, rtol: float = DEFAULT_RTOL,
 
 def certify(system: System, method: str = "best", *, rtol: float = DEFAULT_RTOL,
             input_error: InputUncertainty | None = None, path: str = "auto",
-            solver: str | None = None) -> Certificate:
+            solver: str | None = None, proofs: bool = True) -> Certificate:
     """Certify asymptotic stability of ``M p'' + Kd p' + Kp p = 0`` by a sufficient criterion.
 
     Parameters
@@ -286,8 +286,12 @@ def certify(system: System, method: str = "best", *, rtol: float = DEFAULT_RTOL,
     method : str
         A registered criterion (:data:`METHODS`): ``"shapiro"``, ``gamma < beta*sqrt(alpha)``
         (Theorem 1 / Corollary 2.1); ``"damping_weighted"``, ``rho(Kd^{-1} Ka) < sqrt(alpha)``
-        (docs/theory.md, "Certificates"); or ``"best"`` (default): every criterion, the
-        strongest reported.
+        (docs/theory.md, "Certificates"); a registered proof method
+        (``asymdesign.criteria.proof_names()``): ``"lyapunov"``, the generalized Lyapunov
+        certificate proved in floating point (docs/theory.md, "Lyapunov certificates"), or
+        ``"enclosure"``, ball-arithmetic eigenvalue enclosures (docs/theory.md, "Eigenvalue
+        enclosures"); or ``"best"`` (default): every criterion and, when none certifies, the
+        proofs that the size admits (:func:`best_certificate`).
     rtol : float
         Minimum relative half-width of the inconclusive band around ``ratio = 1``.
     input_error : InputUncertainty, optional
@@ -300,6 +304,10 @@ def certify(system: System, method: str = "best", *, rtol: float = DEFAULT_RTOL,
         (:func:`use_sparse_path`).
     solver : str, optional
         Deprecated former name of ``path`` (``DeprecationWarning``).
+    proofs : bool
+        For ``method="best"``: whether the proof methods may follow the criteria (default
+        True). ``False`` gives the strongest *criterion*, which is what the batched and swept
+        ``"best"`` (``certify_batch``, ``sweep``) compute.
 
     Returns
     -------
@@ -311,7 +319,8 @@ def certify(system: System, method: str = "best", *, rtol: float = DEFAULT_RTOL,
     if rtol < 0 or not math.isfinite(rtol):
         raise ValueError(f"rtol must be a finite non-negative number (got {rtol})")
     if method == BEST:
-        return best_certificate(system, rtol=rtol, input_error=input_error, path=path)
+        return best_certificate(system, rtol=rtol, input_error=input_error, path=path,
+                                proofs=proofs)
     if method in proof_names():
         return certificate_from_proof(system, method, rtol, input_error=input_error)
     return certificate_from_invariants(invariants(system, input_error, path=path), method, rtol)
