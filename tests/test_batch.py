@@ -291,11 +291,12 @@ def _stack(n: int = 2, N: int = 30) -> tuple[np.ndarray, np.ndarray, np.ndarray]
 def test_not_positive_definite_names_matrix_and_first_index(n: int) -> None:
     M, Kd, Kp = _stack(n)
     Kd[17, 1, 1] = -0.3
-    Kd[23, 0, 0] = 0.0
-    with pytest.raises(ad.ModelError, match=r"^Kd\[17\] is not positive definite"):
+    Kd[23, 0, 0] = -1e-3
+    Kd[24, 0, 0] = 0.0  # positive semidefinite: valid, every criterion not applicable
+    with pytest.raises(ad.ModelError, match=r"^Kd\[17\] is not positive semidefinite"):
         ad.certify_batch(M, Kd, Kp)
     M[20, 0, 1] = M[20, 1, 0] = 5.0  # indefinite mass, symmetric
-    with pytest.raises(ad.ModelError, match=r"^Kd\[17\] is not positive definite"):
+    with pytest.raises(ad.ModelError, match=r"^Kd\[17\] is not positive semidefinite"):
         ad.certify_batch(M, Kd, Kp)
     M[5] = -np.eye(n)
     with pytest.raises(ad.ModelError, match=r"^M\[5\] is not positive definite \(smallest "
@@ -307,9 +308,10 @@ def test_not_positive_definite_names_matrix_and_first_index(n: int) -> None:
     assert res.status[5] == STATUS_M and res.status[17] == STATUS_KD
     assert res.status[20] == STATUS_M and res.status[23] == STATUS_KD
     assert np.count_nonzero(res.valid) == len(res) - 4
+    assert res.valid[24] and not res.damping_definite[24] and res.verdict()[24] == "not applicable"
     assert res.verdict()[17] == "invalid" and math.isnan(res.alpha[17])
     assert not res.certified["best"][17] and res.best[17] == ""
-    with pytest.raises(ad.ModelError, match="item 17 is invalid: Kd is not positive definite"):
+    with pytest.raises(ad.ModelError, match="item 17 is invalid: Kd is not positive semidefinite"):
         res[17]
     ok = ad.certify_batch(M[:5], Kd[:5], Kp[:5])
     assert np.array_equal(res.ratio["best"][:5], ok.ratio["best"])

@@ -195,7 +195,7 @@ def test_velocity_block_must_give_symmetric_positive_definite_damping():
     assert "does not fit M p'' + Kd p' + Kp p = 0" in msg and "pass it as M" in msg
     # negative damping: symmetric but not positive definite; M given, so no M hint
     B = np.block([[np.zeros((2, 2)), np.eye(2)], [-np.eye(2), np.eye(2)]])
-    with pytest.raises(ModelError, match="Kd is not positive definite") as info:
+    with pytest.raises(ModelError, match="Kd is not positive semidefinite") as info:
         System.from_first_order(B, M=np.eye(2))
     assert "pass it as M" not in str(info.value)
 

@@ -258,9 +258,9 @@ def test_sparse_structure_errors():
     singular = tridiagonal(n, 0.0).tolil()
     singular[:, 7] = 0.0
     singular[7, :] = 0.0
-    with pytest.raises(ad.ModelError, match="Kd is not positive definite"):
-        ad.System(good, singular.tocsr(), good)
-    with pytest.raises(ad.ModelError, match="Kd is not positive definite"):
+    # positive semidefinite and singular: a valid damping matrix without a Cholesky factor
+    assert not ad.System(good, singular.tocsr(), good).damping_definite
+    with pytest.raises(ad.ModelError, match="Kd is not positive semidefinite"):
         ad.System(good, tridiagonal(n, -1e-3), good)
 
 

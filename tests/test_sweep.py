@@ -29,7 +29,8 @@ R = sp.Rational
 
 
 def two_param() -> ParametricSystem:
-    """The built-in 2-DOF family with a damping scale ``d`` (real: ``d <= 0`` is invalid)."""
+    """The built-in 2-DOF family with a damping scale ``d`` (real: ``d < 0`` is invalid, ``d = 0``
+    undamped: valid, every criterion not applicable)."""
     return ParametricSystem([[1, 0], [0, 2]],
                             [[R(2, 5) * d_, d_ / 10], [d_ / 10, R(3, 10) * d_]],
                             [[3, s_ - R(1, 2)], [-s_ - R(1, 2), 2]], [s_, d_], name="two_param")
@@ -88,9 +89,10 @@ def test_parametric_sweep_matches_certify_and_abscissa() -> None:
     res = sweep(psys, grid, exact=True, chunk_size=37)
     assert res.shape == (21, 10) and res.parameters == ("s", "d") and res.n == 2
     assert res.methods == ("shapiro", "damping_weighted", "best")
-    invalid_d = np.count_nonzero(grid["d"] <= 0)
+    invalid_d = np.count_nonzero(grid["d"] < 0)
     assert res.n_invalid == 21 * invalid_d
-    assert np.all(res.verdict["best"][:, grid["d"] <= 0] == "invalid")
+    assert np.all(res.verdict["best"][:, grid["d"] < 0] == "invalid")
+    assert np.all(res.verdict["best"][:, grid["d"] == 0] == "not applicable")  # Kd = 0
     assert np.any(res.certified["best"]) and np.any(res.abscissa > 0)
     assert_matches_per_point(res, psys.at)
     # soundness on the grid

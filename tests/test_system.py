@@ -58,7 +58,7 @@ def test_shifted_moves_the_spectrum():
     lam = np.array(sorted(ad.eigenvalues(s), key=key))
     lam_shift = np.array(sorted(ad.eigenvalues(s.shifted(sigma)), key=key))
     np.testing.assert_allclose(lam_shift, lam + sigma, atol=1e-10)
-    with pytest.raises(ad.ModelError, match="Kd is not positive definite"):
+    with pytest.raises(ad.ModelError, match="Kd is not positive semidefinite"):
         s.shifted(10.0)
 
 
@@ -102,7 +102,7 @@ def test_symmetrizes_within_tolerance():
         (np.array([[1.0, 0.5], [0.0, 1.0]]), D2, K2, "M is not symmetric"),
         (M2, np.array([[1.0, 0.0], [0.3, 1.0]]), K2, "Kd is not symmetric"),
         (M2, np.diag([1.0, -0.31]), K2,
-         r"Kd is not positive definite \(smallest eigenvalue -0.31\)"),
+         r"Kd is not positive semidefinite \(smallest eigenvalue -0.31"),
         (np.diag([0.0, 1.0]), D2, K2, "M is not positive definite"),
         (np.zeros((0, 0)), np.zeros((0, 0)), np.zeros((0, 0)), "M is empty"),
         (np.array([1.0, 2.0]), D2, K2, "M must be a 2-D matrix"),
@@ -137,7 +137,7 @@ def test_sparse_inputs():
     bad = sp.csr_matrix(np.array([[1.0, 2.0], [0.0, 1.0]]))
     with pytest.raises(ad.ModelError, match="M is not symmetric"):
         ad.System(bad, np.eye(2), np.eye(2))
-    with pytest.raises(ad.ModelError, match="Kd is not positive definite"):
+    with pytest.raises(ad.ModelError, match="Kd is not positive semidefinite"):
         ad.System(np.eye(2), sp.diags([1.0, -1.0]), np.eye(2))
 
 
@@ -146,7 +146,7 @@ def test_large_sparse_positive_definiteness_check():
     n = 2500
     lap = sp.diags([np.full(n - 1, -1.0), np.full(n, 2.0), np.full(n - 1, -1.0)], [-1, 0, 1])
     ad.System(sp.eye(n), lap + 1e-3 * sp.eye(n), lap)
-    with pytest.raises(ad.ModelError, match="Kd is not positive definite"):
+    with pytest.raises(ad.ModelError, match="Kd is not positive semidefinite"):
         ad.System(sp.eye(n), lap - 1e-2 * sp.eye(n), lap)
 
 

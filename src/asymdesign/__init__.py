@@ -1,10 +1,10 @@
 """asymdesign: certify and design the stability of second-order asymmetric linear systems.
 
-``M p'' + Kd p' + Kp p = 0`` with ``M``, ``Kd`` symmetric positive definite and ``Kp`` asymmetric
-(symmetric part ``Ks``, skew part ``Ka``). With ``alpha = lambda_min(Ks, M)``,
-``beta = lambda_min(Kd, M)`` and ``gamma`` the norm of the mass-whitened ``Ka``, the system is
-asymptotically stable whenever ``gamma < beta * sqrt(alpha)``; the damping-weighted bound
-``rho(Kd^{-1} Ka) < sqrt(alpha)`` is never weaker.
+``M p'' + Kd p' + Kp p = 0`` with ``M`` symmetric positive definite, ``Kd`` symmetric positive
+semidefinite and ``Kp`` asymmetric (symmetric part ``Ks``, skew part ``Ka``). With
+``alpha = lambda_min(Ks, M)``, ``beta = lambda_min(Kd, M)`` and ``gamma`` the norm of the
+mass-whitened ``Ka``, the system is asymptotically stable whenever ``gamma < beta * sqrt(alpha)``;
+the damping-weighted bound ``rho(Kd^{-1} Ka) < sqrt(alpha)`` is never weaker.
 """
 
 from . import report as report  # registers the printers of the lower layers' results

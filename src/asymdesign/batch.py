@@ -63,11 +63,12 @@ from .criteria import (
     decide,
     invariants,
 )
+from .criteria.rounding import EPS
 from .errors import ItemError, ModelError
 from .rigorous import batched_cholesky
 from .scaling import apply_exponents, equilibration_exponents, unscale
 from .stacked import general_figures, small_figures, stacked_abscissa
-from .system import SYMMETRY_RTOL, System
+from .system import SYMMETRY_RTOL, System, semidefinite_tolerance
 
 __all__ = ["BATCH_METHODS", "VERDICTS", "BatchCertificates", "certify_batch", "stack_systems"]
 
@@ -81,7 +82,7 @@ STATUS_TEXT: dict[int, str] = {
     STATUS_OK: "valid",
     STATUS_NONFINITE: "the matrices contain NaN or infinite entries",
     STATUS_M: "M is not positive definite",
-    STATUS_KD: "Kd is not positive definite",
+    STATUS_KD: "Kd is not positive semidefinite",
     STATUS_RANGE: "the certificate figures are out of float64 range",
 }
 
@@ -125,6 +126,10 @@ class BatchCertificates:
     status : ndarray of int8, shape (N,)
         0 for valid items; otherwise the reason code of :data:`STATUS_TEXT` (only with
         ``certify_batch(..., invalid="mark")``).
+    damping_definite : ndarray of bool, shape (N,)
+        False for the valid items whose ``Kd`` is only positive semidefinite (as
+        ``System.damping_definite``): ``beta = 0``, ``gamma_d = inf`` and every criterion "not
+        applicable" (True for invalid items).
     methods : tuple of str
         The criteria evaluated, in registry order (the keys of the dictionaries but ``"best"``).
     evaluated : tuple of Criterion
@@ -152,6 +157,7 @@ class BatchCertificates:
     admissible_scale: dict[str, np.ndarray]
     best_code: np.ndarray
     status: np.ndarray
+    damping_definite: np.ndarray
     methods: tuple[str, ...] = ()
     evaluated: tuple[Criterion, ...] = field(default=(), repr=False, compare=False)
 
@@ -189,7 +195,7 @@ class BatchCertificates:
         i = self._index(i)
         return Invariants(*(float(getattr(self, k)[i]) for k in (
             "alpha", "beta", "gamma", "gamma_d", "err_alpha", "err_beta", "err_gamma",
-            "err_gamma_d")))
+            "err_gamma_d")), damping_definite=bool(self.damping_definite[i]))
 
     def __getitem__(self, i: int) -> Certificate:
         """The ordinary ``Certificate`` of item ``i`` for :attr:`method` (``"best"``: the winner).
@@ -217,6 +223,7 @@ class BatchCertificates:
         out["verdict"] = {m: self.verdict(m).tolist() for m in (*self.methods, BEST)}
         out["best"] = self.best.tolist()
         out["status"] = self.status.tolist()
+        out["damping_definite"] = self.damping_definite.tolist()
         return out
 
     def _method(self, method: str | None) -> str:
@@ -252,16 +259,19 @@ def certify_batch(M: Any, Kd: Any, Kp: Any, method: str = "best", *,
         Stacks of matrices; a single ``(n, n)`` matrix (or a stack of one) is shared by every
         item. ``M`` and ``Kd`` must be symmetric entrywise,
         ``|A_ij - A_ji| <= 1e-10 sqrt(|A_ii A_jj|)`` (the rule of ``System``; they are used
-        symmetrized), and positive definite (Cholesky).
+        symmetrized); ``M`` positive definite (Cholesky), ``Kd`` positive semidefinite (the
+        rule of ``System``, :data:`asymdesign.system.SEMIDEFINITE_RTOL`). Items whose ``Kd``
+        is only semidefinite are valid, with every criterion "not applicable".
     method : str
         ``"best"`` or a registered criterion (:data:`asymdesign.METHODS`): the method of
         ``result[i]`` and of ``result.verdict()``; all criteria are computed.
     rtol : float
         Minimum relative half-width of the inconclusive band around ``ratio = 1``.
     invalid : {"raise", "mark"}
-        What to do with an item whose ``M`` or ``Kd`` is not positive definite, whose entries are
-        not finite or whose figures overflow: ``"raise"`` a ModelError naming the matrix and the
-        first failing index (``"Kd[17] is not positive definite (smallest eigenvalue -0.3)"``),
+        What to do with an item whose ``M`` is not positive definite or ``Kd`` not positive
+        semidefinite, whose entries are not finite or whose figures overflow: ``"raise"`` a
+        ModelError naming the matrix and the first failing index
+        (``"Kd[17] is not positive semidefinite (smallest eigenvalue -0.3)"``),
         or ``"mark"`` it (``status != 0``, NaN figures, verdict ``"invalid"``).
     input_error : mapping, optional
         ``{"Ks": ..., "Kd": ..., "Ka": ...}``: per-item (shape ``(N,)`` or scalar) bounds on the
@@ -332,7 +342,8 @@ def evaluate(M: Any, Kd: Any, Kp: Any, *, rtol: float = DEFAULT_RTOL, invalid: s
         parts.append(_block(block, stacked, b - a, a, invalid, abscissa, errors))
     fig = {k: np.concatenate([p[0][k] for p in parts]) for k in parts[0][0]}
     status = np.concatenate([p[1] for p in parts])
-    result = _assemble(fig, status, n, rtol, method)
+    definite = np.concatenate([p[3] for p in parts])
+    result = _assemble(fig, status, n, rtol, method, definite)
     absc = np.concatenate([p[2] for p in parts]) if abscissa else None
     return result, absc
 
@@ -384,27 +395,34 @@ def _block(raw: dict[str, np.ndarray], stacked: dict[str, bool], N: int, offset:
             for name in _FIGURES[:4]:
                 fig[name][failed[unscaled_ok]] = np.inf
     bad = {key: ~ok[key] & (status == STATUS_OK) for key in ("M", "Kd")}
+    # Kd without a Cholesky factor may still be positive semidefinite (as System decides)
+    semi = _semidefinite(mats["Kd"], bad["Kd"])
+    bad["Kd"] &= ~semi
     either = bad["M"] | bad["Kd"]
     if invalid == "raise" and np.any(either):  # the first failing item; at it, M before Kd
         i = int(np.argmax(either))
         key = "M" if bad["M"][i] else "Kd"
         A = mats[key][i if mats[key].shape[0] > 1 else 0]
         lam = float(np.linalg.eigvalsh(A)[0])
+        what = "positive definite" if key == "M" else "positive semidefinite"
         raise _item_error(key, offset + i, stacked[key],
-                          f"is not positive definite (smallest eigenvalue {lam:.3g})")
+                          f"is not {what} (smallest eigenvalue {lam:.3g})")
     status[bad["Kd"]] = STATUS_KD
     status[bad["M"]] = STATUS_M
     if input_error is not None and N:
         _charge(fig, input_error, s, k_max, m_inv, d_inv)
     _unscale_figures(fig, s)
+    definite = ~semi
+    _semidefinite_figures(fig, semi & ~bad["M"])
     for key in ("M", "Kd"):
         if skew[key] is not None:
             redo |= np.broadcast_to(np.any(skew[key] != 0, axis=(1, 2)), (N,))
     redo &= status == STATUS_OK
     for i in np.flatnonzero(redo):
-        _per_system(fig, entered, i, input_error)
+        _per_system(fig, entered, i, input_error, definite)
     figures = ("alpha", "beta", "gamma", "gamma_d")
-    nonfinite = ~np.all([np.isfinite(fig[k]) for k in figures], axis=0) & (status == STATUS_OK)
+    finite = [np.isfinite(fig[k]) | ((k == "gamma_d") & ~definite) for k in figures]
+    nonfinite = ~np.all(finite, axis=0) & (status == STATUS_OK)
     if invalid == "raise" and np.any(nonfinite):
         i = int(np.argmax(nonfinite))
         vals = ", ".join(f"{k}={fig[k][i]:.3g}" for k in figures)
@@ -421,8 +439,41 @@ def _block(raw: dict[str, np.ndarray], stacked: dict[str, bool], N: int, offset:
                 absc = np.ldexp(stacked_abscissa(kp_w, kd_w, n, N), -s)
             for i in np.flatnonzero(redo & (status == STATUS_OK)):
                 absc[i] = _item_abscissa(entered, i)
+            # Kd = 0: the spectrum is symmetric about the imaginary axis, abscissa >= 0
+            # (as asymdesign.spectrum.spectral_abscissa)
+            undamped = np.broadcast_to(~np.any(entered["Kd"] != 0, axis=(1, 2)), (N,))
+            absc = np.where(undamped, np.maximum(absc, 0.0), absc)
             absc[status != STATUS_OK] = np.nan
-    return fig, status, absc
+    definite[status != STATUS_OK] = True
+    return fig, status, absc, definite
+
+
+def _semidefinite(Kd: np.ndarray, failed: np.ndarray) -> np.ndarray:
+    """Of the items whose ``Kd`` has no Cholesky factor (``failed``), those that are positive
+    semidefinite by the rule of ``System`` (smallest eigenvalue ``>= -semidefinite_tolerance(n,
+    ||Kd||_2)``), as a mask of shape ``failed.shape``."""
+    out = np.zeros(failed.shape, dtype=bool)
+    rows = np.flatnonzero(failed)
+    if rows.size == 0:
+        return out
+    n = Kd.shape[-1]
+    lam = np.linalg.eigvalsh(Kd[rows if Kd.shape[0] > 1 else np.zeros_like(rows)])
+    norm = np.max(np.abs(lam), axis=1)
+    out[rows] = lam[:, 0] >= -semidefinite_tolerance(n, 1.0) * norm
+    return out
+
+
+def _semidefinite_figures(fig: dict[str, np.ndarray], rows: np.ndarray) -> None:
+    """:func:`asymdesign.criteria.semidefinite_damping` on the items ``rows`` (a mask), in
+    place: ``beta = 0`` covering the computed value and its error, ``gamma_d = inf``."""
+    if not np.any(rows):
+        return
+    with np.errstate(over="ignore", invalid="ignore"):
+        err = (np.abs(fig["beta"][rows]) + fig["err_beta"][rows]) * (1.0 + 4.0 * EPS)
+    fig["err_beta"][rows] = np.where(np.isfinite(err), err, np.inf)
+    fig["beta"][rows] = 0.0
+    fig["gamma_d"][rows] = np.inf
+    fig["err_gamma_d"][rows] = np.inf
 
 
 def _equilibrate(mats: dict[str, np.ndarray], N: int) -> dict[str, np.ndarray]:
@@ -482,8 +533,10 @@ def _item(entered: dict[str, np.ndarray], i: int) -> System:
 
 
 def _per_system(fig: dict[str, np.ndarray], entered: dict[str, np.ndarray], i: int,
-                input_error: dict[str, np.ndarray] | None = None) -> None:
-    """Item ``i``'s figures by the per-system path (infinite figures if out of range)."""
+                input_error: dict[str, np.ndarray] | None = None,
+                definite: np.ndarray | None = None) -> None:
+    """Item ``i``'s figures by the per-system path (infinite figures if out of range), and
+    whether its ``Kd`` is definite into ``definite[i]``."""
     e = None
     if input_error is not None:
         e = InputUncertainty(**{key: float(v[i]) for key, v in input_error.items()})
@@ -494,7 +547,11 @@ def _per_system(fig: dict[str, np.ndarray], entered: dict[str, np.ndarray], i: i
             fig[key][i] = np.inf
         return
     for key, value in inv.to_dict().items():
-        fig[key][i] = value
+        if key == "damping_definite":
+            if definite is not None:
+                definite[i] = value
+        else:
+            fig[key][i] = value
 
 
 def _item_abscissa(entered: dict[str, np.ndarray], i: int) -> float:
@@ -620,8 +677,9 @@ _FIELDS = ("ratio", "margin", "certified", "inconclusive", "applicable", "tolera
 
 
 def _assemble(fig: dict[str, np.ndarray], status: np.ndarray, n: int, rtol: float,
-              method: str) -> BatchCertificates:
+              method: str, definite: np.ndarray | None = None) -> BatchCertificates:
     bad = status != STATUS_OK
+    definite = np.ones(len(status), dtype=bool) if definite is None else definite | bad
     for k in fig:
         fig[k][bad] = np.nan
     N = len(status)
@@ -636,6 +694,14 @@ def _assemble(fig: dict[str, np.ndarray], status: np.ndarray, n: int, rtol: floa
     evaluated = tuple(c for c in criteria() if c.name in names)
     per = {m: {k: np.concatenate([blk[m][k] for blk in blocks]) for k in _FIELDS}
            for m in names}
+    semi = ~definite
+    if np.any(semi):  # Kd only semidefinite: not applicable, as certificate_from_invariants
+        for m in names:
+            for k, value in (("ratio", np.inf), ("margin", -np.inf), ("certified", False),
+                             ("inconclusive", False), ("applicable", False),
+                             ("admissible_scale", 0.0), ("tolerance", rtol)):
+                per[m][k] = np.array(per[m][k])
+                per[m][k][semi] = value
     pick = best_index(per, names)
     per[BEST] = {k: np.take_along_axis(np.stack([per[m][k] for m in names]), pick[None], 0)[0]
                  for k in _FIELDS}
@@ -649,7 +715,9 @@ def _assemble(fig: dict[str, np.ndarray], status: np.ndarray, n: int, rtol: floa
         for k in ("certified", "inconclusive", "applicable"):
             d[k] = np.asarray(d[k], dtype=bool)
             d[k][bad] = False
-    arrays = [best, status, *fig.values(), *(v for d in per.values() for v in d.values())]
+    definite = np.array(definite, dtype=bool)
+    arrays = [best, status, definite, *fig.values(),
+              *(v for d in per.values() for v in d.values())]
     for arr in arrays:
         arr.setflags(write=False)
     return BatchCertificates(
@@ -657,7 +725,8 @@ def _assemble(fig: dict[str, np.ndarray], status: np.ndarray, n: int, rtol: floa
         **{k: fig[k] for k in ("alpha", "beta", "gamma", "gamma_d", "err_alpha", "err_beta",
                                "err_gamma", "err_gamma_d")},
         **{k: {m: per[m][k] for m in (*names, BEST)} for k in _FIELDS},
-        best_code=best, status=status, methods=names, evaluated=evaluated,
+        best_code=best, status=status, damping_definite=definite, methods=names,
+        evaluated=evaluated,
     )
 
 

@@ -39,8 +39,8 @@ def _exponent(X: np.ndarray) -> np.ndarray:
 
 
 def _time_exponent(p_exp: np.ndarray, d_exp: np.ndarray, has_kp: np.ndarray,
-                   a_exp: np.ndarray | None = None, has_ka: np.ndarray | None = None
-                   ) -> np.ndarray:
+                   a_exp: np.ndarray | None = None, has_ka: np.ndarray | None = None,
+                   has_kd: np.ndarray | None = None) -> np.ndarray:
     """The even ``s`` that keeps the scaled figures' magnitudes nearest 1.
 
     With ``P``, ``D``, ``A`` the largest binary exponents of the diagonally scaled ``Kp``,
@@ -54,6 +54,9 @@ def _time_exponent(p_exp: np.ndarray, d_exp: np.ndarray, has_kp: np.ndarray,
     ``s`` is even so that ``2^s Kd`` is scaled by a power of four: its Cholesky factor (square
     roots of the pivots) is then exactly ``2^(s/2)`` times the unscaled one, and every
     computation on the scaled system is the unscaled one times powers of two.
+
+    ``Kd = 0`` (``has_kd`` False; no damping, a positive semidefinite ``Kd``) leaves only
+    ``|2s + P|``: ``s`` is the even number nearest ``-P/2`` (``0`` when ``Kp = 0`` too).
     """
     p, d = p_exp.astype(np.float64)[:, None], d_exp.astype(np.float64)[:, None]
     if a_exp is None:
@@ -67,7 +70,11 @@ def _time_exponent(p_exp: np.ndarray, d_exp: np.ndarray, has_kp: np.ndarray,
     worst = np.where(ka, np.maximum(worst, np.abs(even + a - d)), worst)
     best = even[np.arange(even.shape[0]), np.argmin(worst, axis=1)]
     no_kp = 2 * np.floor(-d[:, 0] / 2)
-    return np.where(has_kp, best, no_kp).astype(np.int64)
+    out = np.where(has_kp, best, no_kp)
+    if has_kd is not None:  # Kd = 0: the damping exponent is meaningless
+        no_kd = np.where(has_kp, 2 * np.round(-p[:, 0] / 4), 0.0)
+        out = np.where(has_kd, out, no_kd)
+    return out.astype(np.int64)
 
 
 def equilibration_exponents(M: np.ndarray, Kd: np.ndarray, Kp: np.ndarray
@@ -82,10 +89,10 @@ def equilibration_exponents(M: np.ndarray, Kd: np.ndarray, Kp: np.ndarray
     k = np.where(dM > 0, -np.floor_divide(_exponent(dM), 2), 0).astype(np.int64)
     pair = k[:, :, None] + k[:, None, :]
     p_exp, has_kp = _scaled_max_exponent(Kp, pair)
-    d_exp, _ = _scaled_max_exponent(Kd, pair)
+    d_exp, has_kd = _scaled_max_exponent(Kd, pair)
     skew = np.where(Kp != np.swapaxes(Kp, -1, -2), Kp, 0.0)  # |Ka_ij| <= max(|Kp_ij|, |Kp_ji|)
     a_exp, has_ka = _scaled_max_exponent(skew, pair)
-    return k, _time_exponent(p_exp, d_exp, has_kp, a_exp, has_ka)
+    return k, _time_exponent(p_exp, d_exp, has_kp, a_exp, has_ka, has_kd)
 
 
 def _scaled_max_exponent(X: np.ndarray, pair: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -121,10 +128,10 @@ def sparse_exponents(M: sp.csr_matrix, Kd: sp.csr_matrix, Kp: sp.csr_matrix
         return int(e.max()), True
 
     p_exp, has_kp = max_exp(Kp)
-    d_exp, _ = max_exp(Kd)
+    d_exp, has_kd = max_exp(Kd)
     a_exp, has_ka = max_exp(sp.csr_matrix(Kp - Kp.T))  # the skew part's exponent (+1 at most)
     s = _time_exponent(np.array([p_exp]), np.array([d_exp]), np.array([has_kp]),
-                       np.array([a_exp]), np.array([has_ka]))
+                       np.array([a_exp]), np.array([has_ka]), np.array([has_kd]))
     return k, int(s[0])
 
 

@@ -432,17 +432,23 @@ def _block_parts(B: sp.spmatrix, Ka: sp.spmatrix) -> tuple[sp.csr_matrix, sp.csr
 
 
 def sparse_figures(M: sp.spmatrix, Kd: sp.spmatrix, Ks: sp.spmatrix, Ka: sp.spmatrix, *,
-                   input_error: Any = None, tol: float = 1e-8) -> SparseFigures:
+                   input_error: Any = None, tol: float = 1e-8,
+                   damping_definite: bool = True) -> SparseFigures:
     """Lanczos estimates of the four figures and the levels proved around them.
 
     Parameters
     ----------
     M, Kd, Ks, Ka : scipy.sparse matrices
-        Mass, damping, symmetric and skew stiffness (``M``, ``Kd`` symmetric positive definite).
+        Mass, damping, symmetric and skew stiffness (``M`` symmetric positive definite, ``Kd``
+        symmetric positive semidefinite).
     input_error : criteria.InputUncertainty, optional
         Known 2-norm bounds of the errors of ``Ks``, ``Kd``, ``Ka``; absorbed in the proofs.
     tol : float
         ARPACK relative tolerance of the estimates.
+    damping_definite : bool
+        False for a ``Kd`` that is only positive semidefinite (``System.damping_definite``):
+        ``beta`` and ``gamma_d`` are then not estimated (``beta = 0``, ``gamma_d = inf``, their
+        levels NaN: nothing proved), since shift-invert on a singular ``Kd`` cannot work.
 
     Returns
     -------
@@ -459,10 +465,10 @@ def sparse_figures(M: sp.spmatrix, Kd: sp.spmatrix, Ks: sp.spmatrix, Ka: sp.spma
         nan = math.nan
         return SparseFigures(nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan,
                              (f"M: positive definiteness not proved ({m_proof.reason})",))
-    beta = _smallest(Kd, M, tol)
+    beta = _smallest(Kd, M, tol) if damping_definite else 0.0
     alpha = _smallest(Ks, M, tol) if _is_pd(Ks) else _indefinite_alpha(Ks, M, tol)
     gamma = _skew_pencil_max(Ka, M, tol)
-    gamma_d = _skew_pencil_max(Ka, Kd, tol)
+    gamma_d = _skew_pencil_max(Ka, Kd, tol) if damping_definite else math.inf
 
     def lower(name: str, X: sp.spmatrix, value: float, extra: float) -> tuple[float, float]:
         if not value > 0.0:
@@ -497,12 +503,17 @@ def sparse_figures(M: sp.spmatrix, Kd: sp.spmatrix, Ks: sp.spmatrix, Ka: sp.spma
             return proof.value, value
         return proof.value, _rayleigh_bound(skew_part, diag_part, proof.value, -1, value)
 
-    beta, beta_level, beta_upper = lower("beta", Kd, beta, e_kd)
+    if damping_definite:
+        beta, beta_level, beta_upper = lower("beta", Kd, beta, e_kd)
+    else:
+        beta_level = beta_upper = gamma_d_level = gamma_d_lower = math.nan
+        notes.append("Kd is only positive semidefinite: beta = 0, gamma_d undefined")
     alpha, alpha_level, alpha_upper = lower("alpha", Ks, alpha, e_ks)
     gamma_level, gamma_lower = upper("gamma", M, gamma, e_ka)
-    # the block's input error is e_ka + t e_kd at the level t <= gamma_d (1 + largest gap)
-    gamma_d_level, gamma_d_lower = upper("gamma_d", Kd, gamma_d,
-                                         e_ka + gamma_d * (1.0 + LEVEL_GAPS[-1]) * e_kd)
+    if damping_definite:
+        # the block's input error is e_ka + t e_kd at the level t <= gamma_d (1 + largest gap)
+        gamma_d_level, gamma_d_lower = upper("gamma_d", Kd, gamma_d,
+                                             e_ka + gamma_d * (1.0 + LEVEL_GAPS[-1]) * e_kd)
     return SparseFigures(alpha, beta, gamma, gamma_d, alpha_level, beta_level, gamma_level,
                          gamma_d_level, alpha_upper, beta_upper, gamma_lower, gamma_d_lower,
                          tuple(notes))

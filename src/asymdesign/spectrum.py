@@ -42,6 +42,7 @@ __all__ = [
     "first_order_pencil",
     "scaled_spectrum",
     "spectral_abscissa",
+    "undamped",
 ]
 
 
@@ -293,9 +294,23 @@ def spectral_abscissa(system: System, algorithm: str = "pencil", *,
 
     ``max Re`` of :func:`eigenvalues` (same ``algorithm``); :func:`abscissa_with_error` also
     estimates its error.
+
+    Without damping (``Kd = 0``, a valid positive semidefinite ``Kd``) the characteristic
+    polynomial ``det(lambda^2 M + Kp)`` is a polynomial in ``lambda^2``, so with every root
+    ``lambda`` also ``-lambda`` is one and the abscissa is ``>= 0``: a computed value below 0 is
+    rounding and is returned as ``0.0`` (never asymptotically stable; docs/theory.md,
+    "The problem"). A singular ``Kd != 0`` needs no such rule: its undamped modes, if any,
+    come out with real parts at the rounding level on either side of 0.
     """
     method = renamed_keyword("spectral_abscissa", "method", "algorithm", method, algorithm)
-    return float(np.max(eigenvalues(system, method).real))
+    value = float(np.max(eigenvalues(system, method).real))
+    return max(value, 0.0) if undamped(system) else value
+
+
+def undamped(system: System) -> bool:
+    """Whether ``Kd`` is exactly zero (no damping at all)."""
+    Kd = system.Kd
+    return not (Kd.nnz and np.any(Kd.data)) if hasattr(Kd, "nnz") else not np.any(Kd)
 
 
 def _accurate_congruence(L: np.ndarray, X: np.ndarray) -> tuple[np.ndarray, bool]:

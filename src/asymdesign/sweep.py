@@ -16,10 +16,11 @@ Models
   array per parameter (the values at the chunk's points) and returns stacks ``(k, n, n)`` or
   shared ``(n, n)`` matrices.
 
-Points where ``M`` or ``Kd`` is not positive definite, where the model returns NaN or infinite
-entries, or whose figures overflow do not stop the sweep: they get the verdict ``"invalid"``,
-NaN figures, and are counted in ``SweepResult.n_invalid``. A non-symmetric ``M`` or ``Kd`` is a
-model error and raises :class:`~asymdesign.errors.ModelError` naming the grid point.
+Points where ``M`` is not positive definite or ``Kd`` not positive semidefinite, where the model
+returns NaN or infinite entries, or whose figures overflow do not stop the sweep: they get the
+verdict ``"invalid"``, NaN figures, and are counted in ``SweepResult.n_invalid``. A
+non-symmetric ``M`` or ``Kd`` is a model error and raises :class:`~asymdesign.errors.ModelError`
+naming the grid point.
 
 Study files (``asymdesign sweep STUDY``): a derivation study (:mod:`asymdesign.symbolic.study`)
 with an optional ``[sweep]`` table, parsed by :func:`load_sweep_study`::
@@ -89,8 +90,9 @@ class SweepResult:
         Spectral abscissa per point with ``exact=True`` (mass-whitened first-order matrix,
         as ``exact.spectral_abscissa(algorithm="whitened")``); NaN at invalid points.
     n_invalid : int
-        Number of invalid points (``M`` or ``Kd`` not positive definite, non-finite entries,
-        figures out of float range).
+        Number of invalid points (``M`` not positive definite, ``Kd`` not positive
+        semidefinite, non-finite entries, figures out of float range). Points whose ``Kd`` is
+        only semidefinite are valid, with every criterion "not applicable".
     """
 
     parameters: tuple[str, ...]

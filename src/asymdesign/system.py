@@ -1,9 +1,11 @@
 """The validated second-order system ``M p'' + Kd p' + Kp p = 0`` (docs/theory.md, "The problem").
 
-``M`` (mass) and ``Kd`` (damping) must be symmetric positive definite; ``Kp`` (stiffness) is any
-real square matrix with symmetric part ``Ks = (Kp + Kp^T)/2`` and skew part
-``Ka = (Kp - Kp^T)/2``. Whitening by the Cholesky factor ``M = L L^T`` maps ``X`` to
-``X~ = L^{-1} X L^{-T}`` with two triangular solves; no inverse and no matrix square root is formed.
+``M`` (mass) must be symmetric positive definite, ``Kd`` (damping) symmetric positive
+semidefinite (:data:`SEMIDEFINITE_RTOL`; :attr:`System.damping_definite` tells whether it is
+definite); ``Kp`` (stiffness) is any real square matrix with symmetric part
+``Ks = (Kp + Kp^T)/2`` and skew part ``Ka = (Kp - Kp^T)/2``. Whitening by the Cholesky factor
+``M = L L^T`` maps ``X`` to ``X~ = L^{-1} X L^{-T}`` with two triangular solves; no inverse and
+no matrix square root is formed.
 """
 
 from __future__ import annotations
@@ -21,13 +23,23 @@ from scipy.linalg import lapack
 
 from .errors import ModelError
 
-__all__ = ["SYMMETRY_RTOL", "System", "as_dense", "congruence_solve"]
+__all__ = ["SEMIDEFINITE_RTOL", "SYMMETRY_RTOL", "System", "as_dense", "congruence_solve",
+           "semidefinite_tolerance"]
 
 #: Default relative tolerance for the symmetry of ``M`` and ``Kd``, entrywise:
 #: ``|A_ij - A_ji| <= SYMMETRY_RTOL * sqrt(|A_ii A_jj|)``. Within it the asymmetry is taken as
 #: rounding: the matrix is stored symmetrized, and the certificates charge the removed skew
 #: part as an input error (:attr:`System.removed_skew`), so they speak of the system as entered.
 SYMMETRY_RTOL = 1e-10
+
+#: Relative tolerance, per degree of freedom, of the semidefiniteness of ``Kd``: a ``Kd`` whose
+#: Cholesky factorization fails is accepted as positive *semi*definite when its smallest
+#: eigenvalue is at least ``-n * SEMIDEFINITE_RTOL * ||Kd||_2`` (:func:`semidefinite_tolerance`).
+#: A backward-stable symmetric eigensolver errs by a small multiple of ``n eps ||Kd||_2``, and
+#: ``Kd`` assembled from rank-deficient parts (dampers at a few bearings, ``B D B^T``) rounds to
+#: eigenvalues of that size on either side of 0; ``8 eps`` per degree of freedom covers both
+#: with room, while a genuinely negative damping (``-1e-12 ||Kd||`` for ``n = 100``) is refused.
+SEMIDEFINITE_RTOL = 8.0 * float(np.finfo(np.float64).eps)
 
 _SPARSE_DENSE_PD_LIMIT = 2000  # sparse matrices up to this size are checked by dense Cholesky
 #: ``System.to_state_space`` warns when it densifies a sparse system larger than this ...
@@ -168,14 +180,72 @@ def _check_sparse_pd(name: str, A: sp.csr_matrix) -> None:
         raise ModelError(f"{name} is not positive definite (non-positive pivot {worst:.3g})")
 
 
+def semidefinite_tolerance(n: int, norm: float) -> float:
+    """``n * SEMIDEFINITE_RTOL * norm``: how negative the smallest eigenvalue of an ``n x n``
+    positive semidefinite matrix of 2-norm ``norm`` may come out in floating point."""
+    return n * SEMIDEFINITE_RTOL * norm
+
+
+def _damping_definite(A: np.ndarray | sp.csr_matrix) -> tuple[bool, np.ndarray | None]:
+    """Whether the symmetric damping matrix ``A`` is positive definite (Cholesky, or the sparse
+    pivot test above ``_SPARSE_DENSE_PD_LIMIT`` rows), ``False`` when it is only positive
+    semidefinite (:data:`SEMIDEFINITE_RTOL`); ``ModelError`` naming ``Kd`` when it is neither.
+    Also returns the (read-only) lower Cholesky factor of a dense definite ``A``, else ``None``.
+
+    Dense (and sparse up to ``_SPARSE_DENSE_PD_LIMIT`` rows): ``A`` is semidefinite when its
+    smallest eigenvalue (LAPACK ``syevd``) is ``>= -semidefinite_tolerance(n, ||A||_2)``. Larger
+    sparse ``A``: when the pivots of ``A + tau I`` are positive (the ``L D L^T`` test of
+    ``_check_sparse_pd``, Sylvester's criterion) with ``tau = semidefinite_tolerance(n,
+    ||A||_1)`` (the 1-norm bounds ``||A||_2`` and is free), i.e. ``lambda_min(A) > -tau`` up to
+    the rounding of the factorization.
+    """
+    n = A.shape[0]
+    if not sp.issparse(A) or n <= _SPARSE_DENSE_PD_LIMIT:
+        dense = as_dense(A)
+        try:
+            L = la.cholesky(dense, lower=True, check_finite=False)
+        except la.LinAlgError:
+            pass
+        else:
+            L.setflags(write=False)
+            return True, (None if sp.issparse(A) else L)
+        lam = la.eigvalsh(dense, check_finite=False)
+        norm = float(np.max(np.abs(lam)))
+        if float(lam[0]) >= -semidefinite_tolerance(n, norm):
+            return False, None
+        raise ModelError(f"Kd is not positive semidefinite (smallest eigenvalue "
+                         f"{float(lam[0]):.3g}, below the tolerance "
+                         f"-{semidefinite_tolerance(n, norm):.3g} of SEMIDEFINITE_RTOL)")
+    try:
+        _check_sparse_pd("Kd", A)
+        return True, None
+    except ModelError:
+        pass
+    norm = float(abs(A).sum(axis=0).max()) if A.nnz else 0.0
+    if norm == 0.0:
+        return False, None  # Kd = 0: no damping at all
+    tau = semidefinite_tolerance(n, norm)
+    try:
+        _check_sparse_pd("Kd", sp.csr_matrix(A + tau * sp.eye(n, format="csr")))
+    except ModelError as exc:
+        detail = str(exc).partition("(")[2].rstrip(")") or "factorization failed"
+        raise ModelError(f"Kd is not positive semidefinite (Kd + {tau:.3g} I, shifted by the "
+                         f"tolerance of SEMIDEFINITE_RTOL, is not positive definite: "
+                         f"{detail})") from None
+    return False, None
+
+
 class System:
     """An immutable second-order system ``M p'' + Kd p' + Kp p = 0``.
 
     Parameters
     ----------
     M, Kd : array_like or scipy.sparse matrix, shape (n, n)
-        Mass and damping matrices; must be symmetric (to relative tolerance ``symmetry_rtol``)
-        and positive definite (checked by Cholesky). They are stored exactly symmetrized.
+        Mass and damping matrices; must be symmetric (to relative tolerance ``symmetry_rtol``).
+        ``M`` must be positive definite (checked by Cholesky), ``Kd`` positive *semi*definite:
+        positive definite by Cholesky (:attr:`damping_definite`), or else with smallest
+        eigenvalue ``>= -n SEMIDEFINITE_RTOL ||Kd||_2`` (damping at a few bearings only, or
+        ``Kd = 0``). Both are stored exactly symmetrized.
     Kp : array_like or scipy.sparse matrix, shape (n, n)
         Stiffness matrix, any real square matrix.
     name : str, optional
@@ -186,9 +256,10 @@ class System:
     Raises
     ------
     ModelError
-        Naming the matrix and the reason: wrong shape, non-finite entries, non-symmetric or
-        non-positive-definite ``M`` or ``Kd``. An indefinite ``Ks`` is *not* an error: the criteria
-        then report ``applicable = False``.
+        Naming the matrix and the reason: wrong shape, non-finite entries, non-symmetric ``M``
+        or ``Kd``, ``M`` not positive definite, ``Kd`` not positive semidefinite. An indefinite
+        ``Ks`` or a semidefinite ``Kd`` is *not* an error: the criteria then report
+        ``applicable = False`` (the exact references still decide).
 
     Notes
     -----
@@ -227,11 +298,14 @@ class System:
             if skew is not None:
                 cache[f"removed_skew_{key}"] = skew
                 cache[f"entered_{key}"] = entered
-        for key in ("M", "Kd"):
-            if sparse:
-                _check_sparse_pd(key, mats[key])
-            else:
-                cache[f"chol_{key}"] = _cholesky_lower(key, mats[key])
+        if sparse:
+            _check_sparse_pd("M", mats["M"])
+        else:
+            cache["chol_M"] = _cholesky_lower("M", mats["M"])
+        definite, factor = _damping_definite(mats["Kd"])
+        cache["damping_definite"] = definite
+        if factor is not None:
+            cache["chol_Kd"] = factor
         set_ = object.__setattr__
         set_(self, "_M", mats["M"])
         set_(self, "_Kd", mats["Kd"])
@@ -252,8 +326,20 @@ class System:
 
     @property
     def Kd(self):
-        """Damping matrix (symmetric positive definite)."""
+        """Damping matrix (symmetric positive semidefinite; see :attr:`damping_definite`)."""
         return self._Kd
+
+    @property
+    def damping_definite(self) -> bool:
+        """True when ``Kd`` is positive definite (its Cholesky factorization succeeded, or the
+        sparse pivot test above 2000 rows), False when it is only positive semidefinite.
+
+        A semidefinite ``Kd`` (``beta = lambda_min(Kd, M) = 0``: damping at a few bearings, or
+        none) has no Cholesky factor: :attr:`chol_Kd` and :meth:`whiten_by_damping` raise
+        ``ModelError``, and every certificate criterion is "not applicable" (docs/theory.md,
+        "The problem"); :func:`asymdesign.spectral_abscissa` and the proofs decide stability.
+        """
+        return self._cache["damping_definite"]
 
     @property
     def Kp(self):
@@ -312,7 +398,13 @@ class System:
 
     @property
     def chol_Kd(self) -> np.ndarray:
-        """Lower Cholesky factor ``R`` of ``Kd = R R^T`` (dense)."""
+        """Lower Cholesky factor ``R`` of ``Kd = R R^T`` (dense).
+
+        ``ModelError`` when ``Kd`` is only positive semidefinite (:attr:`damping_definite`).
+        """
+        if not self._cache["damping_definite"]:
+            raise ModelError("Kd is only positive semidefinite: it has no Cholesky factor "
+                             "(System.damping_definite is False)")
         return self._cached("chol_Kd", lambda: _cholesky_lower("Kd", as_dense(self._Kd)))
 
     def whiten(self, X: Any) -> np.ndarray:
@@ -320,7 +412,10 @@ class System:
         return congruence_solve(self.chol_M, as_dense(X))
 
     def whiten_by_damping(self, X: Any) -> np.ndarray:
-        """Damping-whitened matrix ``R^{-1} X R^{-T}`` with ``Kd = R R^T``."""
+        """Damping-whitened matrix ``R^{-1} X R^{-T}`` with ``Kd = R R^T``.
+
+        ``ModelError`` when ``Kd`` is only positive semidefinite (:attr:`damping_definite`).
+        """
         return congruence_solve(self.chol_Kd, as_dense(X))
 
     # ------------------------------------------------------------------ derived systems
@@ -360,7 +455,7 @@ class System:
 
         Its eigenvalues are those of ``self`` shifted right by ``sigma``
         (docs/theory.md, "Decay rate"); raises ``ModelError`` when ``Kd - 2 sigma M`` is not
-        positive definite.
+        positive semidefinite.
         """
         s = float(sigma)
         M, Kd = self.entered("M"), self.entered("Kd")
@@ -490,9 +585,10 @@ class System:
         ModelError
             When ``A`` is not square of even size, when the top blocks are not ``0`` and ``I``
             (the message names the block and the worst entry), when ``M`` has the wrong shape or
-            is not SPD, or when ``Kd = -M Y`` is not symmetric positive definite: a first-order
-            model whose velocity block is not ``-M^{-1} Kd`` with ``Kd`` SPD (gyroscopic terms,
-            negative damping, or the wrong ``M``) does not fit ``M p'' + Kd p' + Kp p = 0``.
+            is not SPD, or when ``Kd = -M Y`` is not symmetric positive semidefinite: a
+            first-order model whose velocity block is not ``-M^{-1} Kd`` with ``Kd`` symmetric
+            positive semidefinite (gyroscopic terms, negative damping, or the wrong ``M``) does
+            not fit ``M p'' + Kd p' + Kp p = 0``.
         """
         if not (math.isfinite(rtol) and rtol >= 0.0):
             raise ModelError(f"rtol must be finite and >= 0 (got {rtol})")
@@ -537,8 +633,8 @@ class System:
                     "mass matrix, pass it as M.")
             raise ModelError(
                 f"Kd = -M Y (from the velocity block Y = A[n:, n:]) must be symmetric positive "
-                f"definite, but {exc}. A first-order model whose velocity block is not "
-                f"-M^{{-1}} Kd with Kd symmetric positive definite does not fit "
+                f"semidefinite, but {exc}. A first-order model whose velocity block is not "
+                f"-M^{{-1}} Kd with Kd symmetric positive semidefinite does not fit "
                 f"M p'' + Kd p' + Kp p = 0.{hint}") from None
 
     # ------------------------------------------------------------------ reporting

@@ -44,7 +44,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog=PROG,
         description="Certify the stability of M p'' + Kd p' + Kp p = 0 "
-        "(M, Kd symmetric positive definite, Kp asymmetric).",
+        "(M symmetric positive definite, Kd symmetric positive semidefinite, Kp asymmetric).",
     )
     parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")

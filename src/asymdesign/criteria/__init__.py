@@ -28,6 +28,7 @@ from . import damping_weighted, shapiro  # noqa: F401  (register the built-in cr
 from .certificate import (
     DEFAULT_RTOL,
     METHODS,
+    SEMIDEFINITE_REASON,
     Certificate,
     best_of,
     certificate_from_invariants,
@@ -45,6 +46,7 @@ from .invariants import (
     Invariants,
     balanced,
     invariants,
+    semidefinite_damping,
     unscale_invariants,
     use_sparse_path,
 )
@@ -78,6 +80,7 @@ __all__ = [
     "PATHS",
     "RATIO_ROUNDING",
     "SAFETY",
+    "SEMIDEFINITE_REASON",
     "SOLVERS",
     "SPARSE_AUTO_MAX_DENSITY",
     "SPARSE_AUTO_MIN_N",
@@ -107,6 +110,7 @@ __all__ = [
     "min_damping_scale",
     "names",
     "register",
+    "semidefinite_damping",
     "unregister",
     "unscale_invariants",
     "use_sparse_path",

@@ -31,13 +31,16 @@ from .registry import (
     names,
 )
 
-__all__ = ["DEFAULT_RTOL", "METHODS", "Certificate", "best_of", "certificate_from_invariants",
-           "certificates", "certify", "min_damping_scale"]
+__all__ = ["DEFAULT_RTOL", "METHODS", "SEMIDEFINITE_REASON", "Certificate", "best_of",
+           "certificate_from_invariants", "certificates", "certify", "min_damping_scale"]
 
 #: The registered criteria, weakest first (a live view of the registry).
 METHODS = CriterionNames()
 #: Default relative half-width of the inconclusive band around ratio = 1.
 DEFAULT_RTOL = 1e-9
+#: The reason of every certificate of a system whose ``Kd`` is only positive semidefinite
+#: (``Invariants.damping_definite`` False; docs/theory.md, "The problem").
+SEMIDEFINITE_REASON = "Kd is only positive semidefinite (beta = 0): criterion not applicable"
 
 
 @dataclass(frozen=True)
@@ -60,7 +63,8 @@ class Certificate:
     certified : bool
         True only when asymptotic stability is proven despite rounding.
     applicable : bool
-        False when ``Ks`` is not positive definite (``alpha <= 0``): the criterion says nothing.
+        False when ``Ks`` is not positive definite (``alpha <= 0``) or ``Kd`` only positive
+        semidefinite (``beta = 0``): the criterion says nothing.
     inconclusive : bool
         True when rounding errors (or ``rtol``) do not allow a verdict: ratio within the band of 1,
         or ``alpha``/``beta`` indistinguishable from 0.
@@ -120,6 +124,10 @@ def certificate_from_invariants(inv: Invariants, method: str | Criterion,
     criterion = method if isinstance(method, Criterion) else get(method)
     method = criterion.name
     figures = {"alpha": inv.alpha, "beta": inv.beta, "gamma": inv.gamma, "gamma_d": inv.gamma_d}
+    if not inv.damping_definite:  # every criterion needs Kd > 0 (as the batch says)
+        return Certificate(method, **figures, margin=-math.inf, ratio=math.inf, certified=False,
+                           applicable=False, inconclusive=False, admissible_scale=0.0,
+                           tolerance=rtol, reason=SEMIDEFINITE_REASON)
     if not inv.alpha > 0.0:  # NaN too: as decide (and the batch) say
         zero = inv.alpha + inv.err_alpha > 0.0
         reason = (f"alpha = {inv.alpha:.3g} is zero within rounding (Ks may be singular)" if zero
@@ -219,7 +227,8 @@ def min_damping_scale(system: System, method: str = "damping_weighted",
     ``gamma_d`` shrinks like ``1/d``), so ``d* = ratio``: Theorem 1 needs
     ``d > gamma/(beta0 sqrt(alpha))``, the damping-weighted bound ``d > gamma_d0/sqrt(alpha)``
     (docs/theory.md, "Certificates"). Returns ``inf`` when the criterion is not applicable
-    (``Ks`` not positive definite: no damping suffices) and ``0.0`` when ``Ka = 0``. Just above
+    (``Ks`` not positive definite: no damping suffices; ``Kd`` only semidefinite: no multiple of
+    it is covered by the criteria) and ``0.0`` when ``Ka = 0``. Just above
     ``d*`` the verdict is inconclusive (rounding band). ``ModelError`` for a criterion whose
     ratio does not scale like ``1/d`` (:attr:`Criterion.inverse_in_damping`).
     """

@@ -11,6 +11,11 @@ model with a *proved* condition number, shared with the batched path), plus an a
 for gradual underflow. Input errors (:class:`InputUncertainty`) and the skew parts removed from
 ``M`` and ``Kd`` on input are charged with proved norms.
 
+A damping matrix that is only positive semidefinite (``System.damping_definite`` False) has
+``beta = 0`` and no ``gamma_d`` (no ``Kd^{-1}``): the figures say so with
+``damping_definite = False``, ``beta = 0`` and ``gamma_d = inf``, and every criterion is then
+not applicable (docs/theory.md, "The problem").
+
 Sparse systems (``path="sparse"``, chosen automatically for large sparse inputs) never
 densify: Lanczos estimates choose levels that are then *proved* by sparse ``LDL^T``
 factorizations with a rigorous rounding bound (:mod:`asymdesign.sparse`); the reported errors
@@ -21,7 +26,7 @@ inconclusive.
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -59,6 +64,7 @@ __all__ = [
     "Invariants",
     "balanced",
     "invariants",
+    "semidefinite_damping",
     "unscale_invariants",
     "use_sparse_path",
 ]
@@ -90,6 +96,11 @@ class Invariants:
         ``rho(Kd^{-1} Ka) = ||R^{-1} Ka R^{-T}||_2`` (damping-whitened skew norm).
     err_alpha, err_beta, err_gamma, err_gamma_d : float
         Estimated absolute rounding errors of the four figures.
+    damping_definite : bool
+        False when ``Kd`` is only positive semidefinite (``System.damping_definite``): then
+        ``beta = 0`` (``err_beta`` bounds the distance to the computed ``lambda_min(Kd, M)``
+        on the dense path, ``inf`` on the sparse path), ``gamma_d = inf`` with
+        ``err_gamma_d = inf`` (``Kd^{-1}`` does not exist), and no criterion is applicable.
     """
 
     alpha: float
@@ -100,8 +111,9 @@ class Invariants:
     err_beta: float
     err_gamma: float
     err_gamma_d: float
+    damping_definite: bool = True
 
-    def to_dict(self) -> dict[str, float]:
+    def to_dict(self) -> dict[str, float | bool]:
         return asdict(self)
 
 
@@ -310,8 +322,10 @@ def _dense_invariants(system: System, e: InputUncertainty) -> Invariants:
     # Cholesky commutes with the power-of-four scalings: the factors of the scaled matrices are
     # the system's factors scaled by D (and 2^(s/2)), exactly unless an entry underflows
     L = _scaled_factor(system.chol_M, sc.M, sc.k)
-    R = _scaled_factor(system.chol_Kd, sc.Kd, sc.k + sc.s // 2)
-    tau_m, tau_d = (_proved_lambda_min(A, F) for A, F in ((sc.M, L), (sc.Kd, R)))
+    definite = system.damping_definite  # else no R, no gamma_d: docs/theory.md, "The problem"
+    R = _scaled_factor(system.chol_Kd, sc.Kd, sc.k + sc.s // 2) if definite else None
+    tau_m = _proved_lambda_min(sc.M, L)
+    tau_d = _proved_lambda_min(sc.Kd, R) if definite else 0.0
     m_inv = 1.0 / tau_m if tau_m > 0 else math.inf  # proved ||M'^{-1}||_2 bounds
     d_inv = 1.0 / tau_d if tau_d > 0 else math.inf
     m_norm, d_norm = one_norm(sc.M), one_norm(sc.Kd)
@@ -319,15 +333,18 @@ def _dense_invariants(system: System, e: InputUncertainty) -> Invariants:
     Ks = 0.5 * (sc.Kp + sc.Kp.T)
     Ka = 0.5 * (sc.Kp - sc.Kp.T)
     Ks_w, Ka_w = congruence_solve(L, Ks), congruence_solve(L, Ka)  # Ka = 0 gives gamma = 0
-    Kd_w, Ka_r = congruence_solve(L, sc.Kd), congruence_solve(R, Ka)
+    Kd_w = congruence_solve(L, sc.Kd)
+    Ka_r = congruence_solve(R, Ka) if definite else None
     alpha, beta = lambda_min(Ks_w), lambda_min(Kd_w)
-    gamma, gamma_d = float(skew_norm(Ka_w)), float(skew_norm(Ka_r))
-    if not all(math.isfinite(v) for v in (alpha, beta, gamma, gamma_d)):
+    gamma = float(skew_norm(Ka_w))
+    gamma_d = float(skew_norm(Ka_r)) if definite else math.inf
+    if not all(math.isfinite(v) for v in (alpha, beta, gamma, gamma_d if definite else 0.0)):
         raise ValueError(f"non-finite figures alpha={alpha}, beta={beta}, gamma={gamma}, "
                          f"gamma_d={gamma_d}")
     fro = frobenius_norm
     fig = figure_errors(n, alpha, beta, gamma, gamma_d, m_inv, d_inv, m_norm, d_norm,
-                        one_norm(Ks), one_norm(Ka), fro(Ks_w), fro(Kd_w), fro(Ka_w), fro(Ka_r))
+                        one_norm(Ks), one_norm(Ka), fro(Ks_w), fro(Kd_w), fro(Ka_w),
+                        fro(Ka_r) if definite else math.inf)
     err_alpha, err_beta, err_gamma, err_gamma_d = (
         float(fig[k]) for k in ("err_alpha", "err_beta", "err_gamma", "err_gamma_d"))
     scaled = _charge_input_error(
@@ -335,7 +352,17 @@ def _dense_invariants(system: System, e: InputUncertainty) -> Invariants:
         _input_error_scaled(e, sc.k_max, sc.s), m_inv, d_inv)
     whitened = {"Ks": float(fro(Ks_w)), "Ka": float(fro(Ka_w)), "Kd": float(fro(Kd_w))}
     scaled = _charge_removed_skew(scaled, sc, L, whitened, m_inv, d_inv, cond_m)
-    return unscale_invariants(scaled, sc.s)
+    out = unscale_invariants(scaled, sc.s)
+    return out if definite else semidefinite_damping(out)
+
+
+def semidefinite_damping(inv: Invariants) -> Invariants:
+    """``inv`` of a system whose ``Kd`` is only positive semidefinite: ``beta = 0`` with
+    ``err_beta >= |beta - 0| + err_beta`` (covering the computed ``lambda_min(Kd, M)`` and its
+    error), ``gamma_d = err_gamma_d = inf`` and ``damping_definite = False``."""
+    err_beta = (abs(inv.beta) + inv.err_beta) * (1.0 + 4.0 * EPS)
+    return replace(inv, beta=0.0, err_beta=err_beta if math.isfinite(err_beta) else math.inf,
+                   gamma_d=math.inf, err_gamma_d=math.inf, damping_definite=False)
 
 
 def _proved_lambda_min(A: np.ndarray, factor: np.ndarray) -> float:
@@ -403,13 +430,15 @@ def _sparse_invariants(system: System, input_error: InputUncertainty | None) -> 
     def csr(X):
         return sp.csr_matrix(X) if sp.issparse(X) else sp.csr_matrix(np.asarray(X))
 
+    definite = system.damping_definite
+    unproved = _UNPROVED if definite else semidefinite_damping(_UNPROVED)
     M, Kd, Kp = csr(system.M), csr(system.Kd), csr(system.Kp)
     k, s = sparse_exponents(M, Kd, Kp)
     Ms, Kds, Kps = scale_sparse(M, k, 0), scale_sparse(Kd, k, s), scale_sparse(Kp, k, 2 * s)
     if any(X.nnz and float(abs(X).data.min()) < _SPARSE_SAFE_MIN for X in (Ms, Kds, Kps)):
         # an entry below the range of the sparse rounding bound even after equilibration
         # (forming Ks and Ka would round it absolutely): nothing is proved
-        return _UNPROVED
+        return unproved
     Ks, Ka = sp.csr_matrix((Kps + Kps.T) * 0.5), sp.csr_matrix((Kps - Kps.T) * 0.5)
     e = input_error or InputUncertainty()
     skew = system.removed_skew
@@ -420,20 +449,21 @@ def _sparse_invariants(system: System, input_error: InputUncertainty | None) -> 
         m_inv = 1.0 / tau if tau > 0 else math.inf
     e_scaled = _sparse_input_error(e, skew, k, k_max, s, Ms, Kds, Kps, m_inv)
     if e_scaled is None:
-        return _UNPROVED
+        return unproved
     try:
-        f = sparse_figures(Ms, Kds, Ks, Ka, input_error=e_scaled)
+        f = sparse_figures(Ms, Kds, Ks, Ka, input_error=e_scaled, damping_definite=definite)
     except (RuntimeError, ArithmeticError) as exc:
         raise ModelError(f"sparse certificate figures failed ({exc})") from None
     except (ValueError, la.LinAlgError):  # an estimator failed on extreme entries: unproved
-        return _UNPROVED
+        return unproved
     inv = _sparse_intervals(f, Ks, m_inv)
     if e_scaled.G > 0.0:
         inv = _charge_input_error(inv, InputUncertainty(G=e_scaled.G), m_inv, 0.0)
     try:
-        return unscale_invariants(inv, s)
+        out = unscale_invariants(inv, s)
     except ValueError as exc:
         raise ModelError(f"cannot express the certificate figures in float64 ({exc})") from None
+    return out if definite else semidefinite_damping(out)
 
 
 _SPARSE_SAFE_MIN = 2.0 ** -960  # asymdesign.sparse refuses entries below this in its proofs

@@ -127,6 +127,10 @@ def whiten_family(family: AffineFamily, x_ref: np.ndarray | None = None) -> Whit
     cone uniformly, so the blocks should be of order one).
     """
     base = family.at(np.zeros(family.dim))
+    if not base.damping_definite:
+        raise ModelError("Kd is only positive semidefinite (beta = 0): no certificate criterion "
+                         "applies at any x, so there is no certified design; add damping (see "
+                         "min_damping) or decide stability by the exact references")
     L, R = base.chol_M, base.chol_Kd
     mats = (family.K0, *family.K)
     ks = [sym(congruence_solve(L, sym(K))) for K in mats]

@@ -128,7 +128,7 @@ class AffineFamily:
 
     def __init__(self, M: Any, Kd: Any, K0: Any, K: Sequence[Any],
                  names: Sequence[str] | None = None) -> None:
-        base = System(M, Kd, K0)  # validates M, Kd (symmetric positive definite) and shapes
+        base = System(M, Kd, K0)  # validates M (SPD), Kd (symmetric PSD) and the shapes
         n = base.n
         dirs = tuple(_matrix(f"K[{i}]", Ki, n) for i, Ki in enumerate(K))
         if not dirs:

@@ -83,7 +83,8 @@ def load_system(path: str | os.PathLike[str]) -> System:
         unreadable file, unknown suffix, TOML/JSON syntax error (with line and column), unknown or
         missing key, ragged rows, a non-numeric or non-finite entry, a corrupt NPZ archive or one
         holding object arrays, and every error of :class:`~asymdesign.system.System` (shape,
-        symmetry, positive definiteness of ``M`` and ``Kd``).
+        symmetry, positive definiteness of ``M``, positive semidefiniteness of ``Kd``). A
+        semidefinite ``Kd`` (damping at a few bearings, or ``Kd = 0``) loads.
     """
     where = os.fspath(path)
     try:

@@ -360,7 +360,8 @@ class PlanarGrasp:
 
     @property
     def system(self) -> System:
-        """The linearized ``System(M, Kd, Kp)`` (``ModelError`` if ``Kd`` is not SPD)."""
+        """The linearized ``System(M, Kd, Kp)``; a singular ``Kd`` (stacked ``G_i`` of rank below
+        3) is only positive semidefinite: valid, with every criterion not applicable."""
         return System(self.M, self.Kd, self.Kp, name=self.name or "planar grasp")
 
     def wrench(self, q: Sequence[float]) -> np.ndarray:
@@ -511,8 +512,7 @@ def build_grasp(
     ------
     ModelError
         Naming the contact: off its face (in the description or at equilibrium), non-positive
-        approach, outside the friction cone; or the grasp: no equilibrium, not force closure,
-        ``Kd`` not positive definite.
+        approach, outside the friction cone; or the grasp: no equilibrium, not force closure.
     """
     if not isinstance(obj, GraspObject):
         raise ModelError(f"object must be a GraspObject (got {type(obj).__name__})")

@@ -173,7 +173,7 @@ def run_grasp_study(study: GraspStudy, *, check_jacobian: bool = True) -> GraspA
     ------
     ModelError
         From the builder (no equilibrium, contact lost or slipping at the equilibrium, not force
-        closure, ``Kd`` not positive definite), prefixed with the file name.
+        closure), prefixed with the file name.
     """
     try:
         grasp = study.build(check_jacobian=check_jacobian)

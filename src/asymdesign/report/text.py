@@ -126,7 +126,7 @@ def _sweep_lines(r: SweepResult, *, file: str, study: Any, csv_path: str | None 
 
     label = f"{study.name} " if study.name else ""
     out = [f"sweep {label}(n = {r.n}) from {file}: {r.size} points, {r.n_invalid} invalid "
-           "(M or Kd not positive definite, or non-finite)"]
+           "(M not positive definite, Kd not positive semidefinite, or non-finite)"]
     for name, axis in zip(r.parameters, r.axes, strict=True):
         out.append(f"  {name}: {len(axis)} value(s) in [{fmt(float(axis.min()))}, "
                    f"{fmt(float(axis.max()))}]")
