@@ -268,7 +268,7 @@ def test_subprocess_bad_input_has_no_traceback(tmp_path: Path) -> None:
     proc = _python_m("certify", bad)
     assert proc.returncode == 2
     assert proc.stdout == ""
-    assert_one_line_error(proc.stderr, "Kd is not positive definite")
+    assert_one_line_error(proc.stderr, "Kd is not positive semidefinite")
 
     corrupt = tmp_path / "bad.npz"
     corrupt.write_bytes(b"PK\x03\x04 definitely not a zip archive")

@@ -1267,6 +1267,8 @@ def test_exact_judge_agrees_with_references():
             system = ad.System(case.M, case.Kd, case.Kp)
         except ad.ModelError:
             continue
+        if not system.damping_definite:  # the rational hurwitz_exact needs Kd > 0 exactly
+            continue
         ours = exact_stable(case.M, case.Kd, case.Kp)
         assert ours == hurwitz_exact(system, max_n=10).stable, case.label
         assert ours or not _float_clearly_stable(case.M, case.Kd, case.Kp), case.label

@@ -64,7 +64,10 @@ def assert_matches_per_point(res: ad.SweepResult, system_at) -> None:
                                 abs_tol=1e-12)
         if res.abscissa is not None:
             ref = ad.spectral_abscissa(system, algorithm="whitened")
-            assert abs(res.abscissa[idx] - ref) <= 1e-9 * max(1.0, abs(ref)), point
+            # undamped points (Kd = 0) can sit on a double imaginary eigenvalue (the flutter
+            # boundary), whose real part is computed to about sqrt(eps) only
+            tol = 1e-9 if system.damping_definite else 1e-7
+            assert abs(res.abscissa[idx] - ref) <= tol * max(1.0, abs(ref)), point
 
 
 def assert_identical(a: ad.SweepResult, b: ad.SweepResult) -> None:

@@ -205,7 +205,7 @@ def test_parametric_system_errors():
     ps = two_dof_family()
     with pytest.raises(ad.ModelError, match="missing value"):
         ps.at({})
-    with pytest.raises(ad.ModelError, match="not positive definite"):
+    with pytest.raises(ad.ModelError, match="Kd is not positive semidefinite"):
         ParametricSystem(sp.eye(2), sp.diag(1, s), sp.eye(2), [s]).at([-1.0])
 
 

@@ -145,7 +145,7 @@ BAD_INPUTS: tuple[BadInput, ...] = (
     BadInput("nonsymmetric_M", "a.toml", toml_text(M=[[1.0, 0.5], [0.0, 2.0]]),
              ("M is not symmetric",)),
     BadInput("indefinite_Kd", "a.json", json_text(Kd=[[1.0, 2.0], [2.0, 1.0]]),
-             ("Kd is not positive definite", "smallest eigenvalue -1")),
+             ("Kd is not positive semidefinite", "smallest eigenvalue -1")),
     BadInput("singular_M", "a.toml", toml_text(M=[[1.0, 0.0], [0.0, 0.0]]),
              ("M is not positive definite",)),
     # keys and document structure
