@@ -28,6 +28,7 @@ from . import damping_weighted, shapiro  # noqa: F401  (register the built-in cr
 from .certificate import (
     DEFAULT_RTOL,
     METHODS,
+    SEMIDEFINITE_REASON,
     Certificate,
     best_certificate,
     best_of,
@@ -49,6 +50,7 @@ from .invariants import (
     Invariants,
     balanced,
     invariants,
+    semidefinite_damping,
     unscale_invariants,
     use_sparse_path,
 )
@@ -89,6 +91,7 @@ __all__ = [
     "PATHS",
     "RATIO_ROUNDING",
     "SAFETY",
+    "SEMIDEFINITE_REASON",
     "SOLVERS",
     "SPARSE_AUTO_MAX_DENSITY",
     "SPARSE_AUTO_MIN_N",
@@ -127,6 +130,7 @@ __all__ = [
     "proofs_for",
     "register",
     "register_proof",
+    "semidefinite_damping",
     "strongest",
     "unregister",
     "unregister_proof",

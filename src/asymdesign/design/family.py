@@ -128,7 +128,7 @@ class AffineFamily:
         except (TypeError, ValueError):
             fixed = False  # _matrix names the bad D_i below
         if fixed:
-            base = System(M, Kd, K0)  # validates M, Kd (symmetric positive definite) and shapes
+            base = System(M, Kd, K0)  # validates M (SPD), Kd (symmetric PSD), shapes
         else:
             # a varying damping: Kd is Kd(0), which need not be a point of the family's domain
             # (Kd = d I with d > 0 in a box): M and the shapes are validated, Kd(x) at each
