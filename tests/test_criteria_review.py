@@ -717,7 +717,7 @@ def _check_batch_against_certify(systems: list[ad.System]) -> int:
     assert set(res.ratio) == {*criteria.names(), "best"}
     wins = set()
     for i, s in enumerate(systems):
-        ref = ad.certify(s)
+        ref = ad.certify(s, proofs=False)  # the batch's "best" is the strongest criterion
         assert res.best[i] == res.methods[res.best_code[i]] == ref.method, i
         assert res[i].method == ref.method and res[i].verdict == ref.verdict
         assert res.verdict()[i] == ref.verdict
