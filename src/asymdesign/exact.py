@@ -9,7 +9,9 @@
 * ``compare``: every certificate beside the exact verdict.
 * ``stability_boundary``: for a one-parameter family ``t -> System``, the largest ``t`` certified
   by each criterion (grid scan, then bisection) and the exact first crossing (grid scan, then
-  Brent's method), both by :func:`asymdesign.scan.scan_limit`.
+  Brent's method), both by :func:`asymdesign.scan.scan_limit`; for a family affine in its one
+  parameter also the largest ``t`` *proved* by Lyapunov certificates over pieces of the range
+  (:func:`asymdesign.proofs.certify_interval`, docs/theory.md, "Proofs over parameter sets").
 """
 
 from __future__ import annotations
@@ -17,13 +19,14 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import scipy.linalg as la
 
 from .criteria import DEFAULT_RTOL, METHODS, Certificate, certificates, certify, strongest
 from .deprecation import renamed_keyword
+from .errors import ModelError
 from .scan import CriterionLimit, scan_limit
 from .sparse import SparseSpectrumEstimate
 from .sparse import rightmost_eigenvalues as sparse_rightmost_eigenvalues
@@ -37,6 +40,9 @@ from .spectrum import (
     spectral_abscissa,
 )
 from .system import System, as_dense
+
+if TYPE_CHECKING:
+    from .proofs import IntervalProof
 
 __all__ = [
     "ACCURATE_WHITENING_MAX_N",
@@ -219,7 +225,23 @@ class ExactCrossing:
 
 @dataclass(frozen=True)
 class StabilityBoundary:
-    """Criterion limits and the exact crossing of a one-parameter family on ``[lo, hi]``."""
+    """Criterion limits, the proved range and the exact crossing of a one-parameter family on
+    ``[lo, hi]``.
+
+    Attributes
+    ----------
+    lo, hi : float
+    n_grid : int
+    criteria : dict of str to CriterionLimit
+        The largest ``t`` certified by each criterion (scanning up from ``lo``).
+    exact : ExactCrossing
+    grid, abscissa : ndarray
+        The grid and the spectral abscissa on it.
+    proved : IntervalProof or None
+        Lyapunov proofs over pieces of ``[lo, hi]`` (:func:`asymdesign.proofs.certify_interval`);
+        ``proved.proved_upto`` is the largest ``t`` with the whole ``[lo, t]`` proved. ``None``
+        when the family is not affine in its parameter or the proof was not asked for.
+    """
 
     lo: float
     hi: float
@@ -228,6 +250,26 @@ class StabilityBoundary:
     exact: ExactCrossing
     grid: np.ndarray = field(repr=False, compare=False)
     abscissa: np.ndarray = field(repr=False, compare=False)
+    proved: IntervalProof | None = field(default=None, repr=False, compare=False)
+
+    @property
+    def proved_upto(self) -> float | None:
+        """The largest ``t`` with ``[lo, t]`` proved (``None``: no proof, or nothing proved)."""
+        return None if self.proved is None else self.proved.proved_upto
+
+    @property
+    def proved_fraction(self) -> float | None:
+        """``(proved_upto - lo) / (t_exact - lo)``: how much of the exact stable range is proved.
+
+        ``None`` unless the exact crossing loses stability and a proof ran; ``0.0`` when the
+        proof ran but did not prove the start point.
+        """
+        ex = self.exact
+        if (self.proved is None or not ex.found or ex.direction != "loses stability"
+                or ex.t == self.lo):
+            return None
+        upto = self.proved.proved_upto
+        return 0.0 if upto is None else (upto - self.lo) / (ex.t - self.lo)
 
     def fraction(self, method: str) -> float | None:
         """``(t_method - lo) / (t_exact - lo)``: how much of the exact stable range is certified."""
@@ -244,6 +286,8 @@ class StabilityBoundary:
             "criteria": {m: lim.to_dict() | {"fraction_of_exact": self.fraction(m)}
                          for m, lim in self.criteria.items()},
             "exact": self.exact.to_dict(),
+            "proved": None if self.proved is None else self.proved.to_dict(),
+            "proved_fraction": self.proved_fraction,
         }
 
 
@@ -272,8 +316,42 @@ def _exact_crossing(abscissa: Callable[[float], float], grid: np.ndarray, values
     return ExactCrossing(True, lim.t, lim.bracket, xtol, direction, stable_at_lo)
 
 
+def _family_callable(family: Any) -> Callable[[float], System]:
+    """``t -> System`` of a callable, an ``AffineFamily`` or a one-parameter
+    ``ParametricSystem`` (through its ``at``)."""
+    if callable(family):
+        return family
+    at = getattr(family, "at", None)
+    if callable(at):
+        return at
+    raise ModelError(f"family must map a float t to a System (a callable, an AffineFamily or a "
+                     f"ParametricSystem; got {type(family).__name__})")
+
+
+def _boundary_proof(family: Any, lo: float, hi: float, proof: Any,
+                    time_budget: float | None) -> IntervalProof | None:
+    """:func:`asymdesign.proofs.certify_interval` on ``[lo, hi]`` as ``proof`` asks."""
+    if proof not in ("auto", True, False):
+        raise ModelError(f"proof must be 'auto', True or False (got {proof!r})")
+    if proof is False:
+        return None
+    from .proofs import affine_data, certify_interval
+
+    try:
+        data = affine_data(family)
+        if data.dim != 1:
+            raise ModelError(f"the family has {data.dim} parameters "
+                             f"({', '.join(data.names)}); a boundary needs one")
+    except ModelError as exc:
+        if proof == "auto":
+            return None
+        raise ModelError(f"proof=True needs a family affine in its one parameter (an AffineFamily "
+                         f"of one variable or an affine ParametricSystem): {exc}") from None
+    return certify_interval(family, lo, hi, time_budget=time_budget)
+
+
 def stability_boundary(
-    family: Callable[[float], System],
+    family: Any,
     lo: float,
     hi: float,
     *,
@@ -281,13 +359,17 @@ def stability_boundary(
     n_grid: int = 101,
     xtol: float = 1e-10,
     rtol: float = DEFAULT_RTOL,
+    proof: bool | str = "auto",
+    proof_time_budget: float | None = None,
 ) -> StabilityBoundary:
-    """Criterion limits and the exact stability boundary of ``t -> family(t)`` on ``[lo, hi]``.
+    """Criterion limits, the proved range and the exact stability boundary of
+    ``t -> family(t)`` on ``[lo, hi]``.
 
     Parameters
     ----------
-    family : callable
-        Maps a float ``t`` to a ``System``.
+    family : callable, AffineFamily or ParametricSystem
+        Maps a float ``t`` to a ``System``; an object with an ``at`` method (a one-variable
+        ``AffineFamily``, a one-parameter ``ParametricSystem``) is called through it.
     lo, hi : float
         The parameter range, ``lo < hi``.
     methods : sequence of str
@@ -297,12 +379,29 @@ def stability_boundary(
         before the next one is not seen: refine the grid when in doubt.
     xtol : float
         Tolerance on the refined parameters (bisection for criteria, Brent for the exact crossing).
+    rtol : float
+        Relative band of the criteria.
+    proof : {"auto", True, False}
+        Lyapunov proofs over pieces of ``[lo, hi]`` (:func:`asymdesign.proofs.certify_interval`,
+        docs/theory.md, "Proofs over parameter sets"), stored as ``proved``. ``"auto"``: when
+        the family is affine in its one parameter (:func:`asymdesign.proofs.affine_data`
+        succeeds), else ``proved = None``; ``True``: required; ``False``: skipped.
+    proof_time_budget : float, optional
+        Seconds allowed to the proof (default: no limit).
 
     Returns
     -------
     StabilityBoundary
         Only bracketed boundaries are reported; ``exact.found`` is False when the spectral
         abscissa keeps its sign on every grid point.
+
+    Raises
+    ------
+    ValueError
+        Bad range, grid or method names.
+    ModelError
+        ``proof=True`` for a family that is not affine in one parameter (a general callable,
+        a nonlinear or several-parameter ``ParametricSystem``); a bad ``proof`` value.
     """
     if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
         raise ValueError(f"need finite lo < hi (got lo={lo}, hi={hi})")
@@ -311,12 +410,15 @@ def stability_boundary(
     for m in methods:
         if m not in METHODS:
             raise ValueError(f"unknown method {m!r}; choose from {', '.join(METHODS)}")
+    make = _family_callable(family)
+    proved = _boundary_proof(family, float(lo), float(hi), proof, proof_time_budget)
     grid = np.linspace(lo, hi, n_grid)
 
     def abscissa(t: float) -> float:
-        return spectral_abscissa(family(float(t)))
+        return spectral_abscissa(make(float(t)))
 
     values = np.array([abscissa(t) for t in grid])
     exact = _exact_crossing(abscissa, grid, values, xtol)
-    limits = {m: _criterion_limit(family, grid, m, rtol, xtol) for m in methods}
-    return StabilityBoundary(float(lo), float(hi), int(n_grid), limits, exact, grid, values)
+    limits = {m: _criterion_limit(make, grid, m, rtol, xtol) for m in methods}
+    return StabilityBoundary(float(lo), float(hi), int(n_grid), limits, exact, grid, values,
+                             proved)

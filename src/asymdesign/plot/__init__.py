@@ -1,7 +1,10 @@
 """Charts (matplotlib, without pyplot: no display or global state is needed).
 
 * :func:`plot_margin` / :func:`plot_sweep_margin`: the relative margin ``1 - ratio`` of each
-  certificate against one parameter, with the criterion boundaries and the exact boundary.
+  certificate against one parameter, with the criterion boundaries and the exact boundary
+  (and, given ``proved=``, the range proved by Lyapunov certificates, shaded).
+* :func:`plot_boundary`: a ``StabilityBoundary`` (:func:`asymdesign.stability_boundary`): the
+  spectral abscissa, each criterion's refined limit, the exact crossing and the proved range.
 * :func:`plot_stability_chart` / :func:`plot_sweep_stability_chart`: certified and exactly stable
   regions over two parameters, the gap between them hatched.
 * :func:`plot_eigenvalue_loci`: eigenvalues in the complex plane as a parameter varies.
@@ -45,7 +48,7 @@ The charts live in one module each (:mod:`~asymdesign.plot.margin`,
 from .common import BUG_LABEL, VERDICTS, save
 from .hierarchy import plot_hierarchy
 from .loci import plot_eigenvalue_loci
-from .margin import boundary_positions, plot_margin, plot_sweep_margin
+from .margin import boundary_positions, plot_boundary, plot_margin, plot_sweep_margin
 from .stability import plot_stability_chart, plot_sweep_stability_chart
 from .wedge import plot_wedge, plot_wedge_margins, wedge_margins
 
@@ -53,6 +56,7 @@ __all__ = [
     "BUG_LABEL",
     "VERDICTS",
     "boundary_positions",
+    "plot_boundary",
     "plot_eigenvalue_loci",
     "plot_hierarchy",
     "plot_margin",

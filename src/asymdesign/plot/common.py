@@ -21,11 +21,13 @@ __all__ = [
     "BUG_LABEL",
     "BUG_STYLE",
     "EXACT_COLOUR",
+    "PROOF_COLOUR",
     "VERDICTS",
     "axis_label",
     "categorical_mesh",
     "cell_edges",
     "criterion_style",
+    "draw_proved_range",
     "finite_vector",
     "grid_array",
     "legend_outside",
@@ -33,6 +35,7 @@ __all__ = [
     "method_arrays",
     "monotone_order",
     "new_axes",
+    "proved_range",
     "ratio_text",
     "save",
     "sweep_dict",
@@ -59,6 +62,8 @@ def ratio_text(method: str) -> str:
 
 
 EXACT_COLOUR = "tab:red"
+#: Colour of the band of parameters proved by Lyapunov certificates.
+PROOF_COLOUR = "tab:olive"
 BUG_STYLE = {"marker": "x", "color": "red", "markersize": 9, "markeredgewidth": 2.2,
              "linestyle": "none", "zorder": 6}
 #: Verdict strings of a sweep result, strongest first (plus "invalid" for a failed model).
@@ -267,3 +272,63 @@ def save(fig: Any, path: str | os.PathLike[str], *, dpi: int = 150) -> Path:
     metadata = {"Date": None} if fmt == "svg" else None
     figure.savefig(target, format=fmt, dpi=dpi, metadata=metadata)
     return target
+
+
+# ---------------------------------------------------------------------------------------------
+# proved ranges
+# ---------------------------------------------------------------------------------------------
+def proved_range(proved: Any) -> tuple[float, float] | None:
+    """``(lo, proved_upto)`` of a proof over an interval, or ``None``.
+
+    Parameters
+    ----------
+    proved : IntervalProof, StabilityBoundary, pair of float or None
+        An object with ``lo`` and ``proved_upto`` (``asymdesign.proofs.IntervalProof``), one
+        with a ``proved`` attribute holding such an object (``StabilityBoundary``), or
+        ``(lo, hi)``. ``None``, or a proof that proved nothing, gives ``None``.
+
+    Raises
+    ------
+    ModelError
+        For anything else, or a pair with ``hi < lo`` or non-finite ends.
+    """
+    if proved is None:
+        return None
+    if hasattr(proved, "proved") and not hasattr(proved, "proved_upto"):
+        return proved_range(proved.proved)
+    if hasattr(proved, "proved_upto") and hasattr(proved, "lo"):
+        if proved.proved_upto is None:
+            return None
+        pair: Any = (proved.lo, proved.proved_upto)
+    else:
+        pair = proved
+    try:
+        lo, hi = (float(v) for v in pair)
+    except (TypeError, ValueError):
+        raise ModelError(f"proved must be an IntervalProof, a StabilityBoundary or a (lo, hi) "
+                         f"pair (got {type(proved).__name__})") from None
+    if not (np.isfinite(lo) and np.isfinite(hi) and lo <= hi):
+        raise ModelError(f"proved: need finite lo <= hi (got {lo}, {hi})")
+    return lo, hi
+
+
+def draw_proved_range(ax: Any, proved: Any, parameter: str) -> Any:
+    """Shade the proved range of ``proved`` (:func:`proved_range`) on ``ax``: a vertical band
+    with ``gid`` ``"proved-range"``, labelled ``"Lyapunov proof: parameter in [lo, hi]"``.
+
+    Returns
+    -------
+    matplotlib artist or None
+        The band (``None`` when nothing is proved). A proof of the start point alone is drawn
+        as a line.
+    """
+    span = proved_range(proved)
+    if span is None:
+        return None
+    lo, hi = span
+    label = f"Lyapunov proof: {parameter} in [{lo:.4g}, {hi:.6g}]"
+    if hi == lo:
+        return ax.axvline(lo, color=PROOF_COLOUR, lw=3.0, alpha=0.5, gid="proved-range",
+                          label=label, zorder=0)
+    return ax.axvspan(lo, hi, color=PROOF_COLOUR, alpha=0.15, lw=0, gid="proved-range",
+                      label=label, zorder=0)

@@ -1,4 +1,5 @@
 """Certificate margins against one parameter: :func:`plot_margin`, :func:`plot_sweep_margin`,
+:func:`plot_boundary` (a ``StabilityBoundary``: criterion limits, exact crossing, proved range),
 and :func:`boundary_positions`, the state changes of a grid located from the data.
 """
 
@@ -17,6 +18,7 @@ from .common import (
     EXACT_COLOUR,
     axis_label,
     criterion_style,
+    draw_proved_range,
     finite_vector,
     grid_array,
     method_arrays,
@@ -34,6 +36,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "boundary_positions",
+    "plot_boundary",
     "plot_margin",
     "plot_sweep_margin",
 ]
@@ -100,8 +103,10 @@ def plot_margin(
     quantity: str = "margin",
     ax: Any = None,
     title: str | None = None,
+    proved: Any = None,
 ) -> Axes:
-    """Certificate margins against one parameter, with the criterion and exact boundaries.
+    """Certificate margins against one parameter, with the criterion and exact boundaries and
+    the range proved by Lyapunov certificates.
 
     Parameters
     ----------
@@ -124,6 +129,11 @@ def plot_margin(
     ax : matplotlib.axes.Axes, optional
         Draw here; default a new Figure.
     title : str, optional
+    proved : IntervalProof, StabilityBoundary or (lo, hi), optional
+        The range proved by Lyapunov certificates (``StabilityBoundary.proved``,
+        :func:`asymdesign.proofs.certify_interval`), shaded as a band with ``gid``
+        ``"proved-range"``, labelled ``"Lyapunov proof: ..."``; nothing when ``None`` or when
+        nothing was proved.
 
     Returns
     -------
@@ -155,6 +165,7 @@ def plot_margin(
             raise ModelError(f"certified has methods {sorted(c)}, but ratios has {sorted(r)}")
     sa = None if abscissa is None else grid_array("abscissa", abscissa, v.shape, float)[order]
     ax = new_axes(ax, (7.5, 4.4))
+    draw_proved_range(ax, proved, parameter)
 
     margin = quantity == "margin"
     finite_y: list[np.ndarray] = []
@@ -221,6 +232,7 @@ def plot_sweep_margin(
     quantity: str = "margin",
     methods: Sequence[str] | None = None,
     title: str | None = None,
+    proved: Any = None,
 ) -> Axes:
     """:func:`plot_margin` of a one-parameter sweep result.
 
@@ -238,6 +250,8 @@ def plot_sweep_margin(
     methods : sequence of str, optional
         Subset of the sweep's methods to draw.
     title : str, optional
+    proved : IntervalProof, StabilityBoundary or (lo, hi), optional
+        The range proved by Lyapunov certificates, shaded (:func:`plot_margin`).
 
     Returns
     -------
@@ -250,4 +264,64 @@ def plot_sweep_margin(
                                list(ratios))
     return plot_margin(values, ratios, abscissa=sweep_field(sweep_result, "abscissa", None),
                        certified=certified, parameter=names[0], unit=unit, quantity=quantity,
-                       ax=ax, title=title)
+                       ax=ax, title=title, proved=proved)
+
+
+def plot_boundary(
+    boundary: Any,
+    ax: Any = None,
+    *,
+    parameter: str = "t",
+    unit: str | None = None,
+    title: str | None = None,
+) -> Axes:
+    """The refined limits of a one-parameter family: :func:`asymdesign.stability_boundary`.
+
+    Parameters
+    ----------
+    boundary : StabilityBoundary
+        Read by duck typing: ``grid``, ``abscissa``, ``criteria`` (``t`` of each limit),
+        ``exact`` (``found``, ``t``, ``direction``) and the optional ``proved``.
+    ax : matplotlib.axes.Axes, optional
+    parameter, unit : str
+        Axis label ``parameter [unit]``.
+    title : str, optional
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+        The spectral abscissa on the grid (``gid`` ``"abscissa"``) and its zero line, a dashed
+        vertical line at each criterion's largest certified value (``"boundary-<method>"``), a
+        solid red line at the exact crossing (``"boundary-exact"``) and, when a proof ran and
+        proved something, the band of the proved range (``"proved-range"``, labelled
+        ``"Lyapunov proof: ..."``).
+    """
+    grid = finite_vector("boundary.grid", boundary.grid)
+    sa = grid_array("boundary.abscissa", boundary.abscissa, grid.shape, float)
+    ax = new_axes(ax, (7.5, 4.4))
+    draw_proved_range(ax, getattr(boundary, "proved", None), parameter)
+    ax.plot(grid, sa, color="0.2", lw=1.6, marker="." if grid.size <= 60 else None,
+            gid="abscissa", label="spectral abscissa")
+    ax.axhline(0.0, color="0.35", lw=0.9, gid="threshold")
+    for m, lim in boundary.criteria.items():
+        label, colour = criterion_style(m)
+        if lim.t is None:
+            ax.plot([], [], " ", label=f"{label}: not certified at {parameter} = "
+                    f"{float(grid[0]):.4g}")
+            continue
+        ax.axvline(lim.t, color=colour, ls="--", lw=1.3, gid=f"boundary-{m}",
+                   label=f"{label} certifies up to {parameter} = {lim.t:.6g}")
+    ex = boundary.exact
+    if ex.found:
+        verb = "loses" if ex.direction == "loses stability" else "gains"
+        ax.axvline(ex.t, color=EXACT_COLOUR, lw=1.6, gid="boundary-exact",
+                   label=f"exact: {verb} stability at {parameter} = {ex.t:.8g}")
+    else:
+        ax.plot([], [], " ", label=f"exact: {'stable' if ex.stable_at_lo else 'unstable'} on "
+                "the whole range")
+    ax.set_xlabel(axis_label(parameter, unit))
+    ax.set_ylabel("spectral abscissa [1/s]")
+    ax.set_title(title if title is not None else f"Stability boundary in {parameter}")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="best", fontsize="small")
+    return ax
