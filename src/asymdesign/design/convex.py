@@ -76,7 +76,8 @@ from .damping import (
 from .exact import exact_optimum
 from .family import AffineFamily, LinearConstraints
 from .finish import attach_exact
-from .forms import design_method
+from .forms import PROOF_DESIGN_METHODS, design_method
+from .proved import max_parameter_proved
 from .result import DesignResult, ExactOptimum
 
 __all__ = [
@@ -202,8 +203,10 @@ def _exact_start(family: AffineFamily, certified_x: np.ndarray | None, x_ref: np
 def max_parameter(family: AffineFamily, objective: Sequence[float],
                   constraints: LinearConstraints | None = None, *,
                   method: str = "damping_weighted", x_ref: Sequence[float] | None = None,
-                  exact: bool = True, eps: float = EXACT_EPS) -> DesignResult:
-    """Maximize ``c^T x`` over the certified set of an affine family (one conic program).
+                  exact: bool = True, eps: float = EXACT_EPS,
+                  time_budget: float | None = None) -> DesignResult:
+    """Maximize ``c^T x`` over the certified set of an affine family (one conic program), or
+    over the segments proved by Lyapunov certificates (``method="lyapunov"``).
 
     .. math::
 
@@ -221,15 +224,24 @@ def max_parameter(family: AffineFamily, objective: Sequence[float],
     objective : sequence of float
         ``c``, one entry per design variable.
     constraints : LinearConstraints, optional
-    method : {"damping_weighted", "shapiro", "best"}
+    method : {"damping_weighted", "shapiro", "best", "lyapunov"}
         ``"best"`` is ``"damping_weighted"`` (its certified set contains Theorem 1's).
+        ``"lyapunov"`` (one variable only; the damping may vary): the largest value such that
+        the whole segment from ``x_ref`` is proved, piece by piece, by
+        :func:`asymdesign.proofs.certify_interval` up to the exact crossing or the constraint
+        (:func:`asymdesign.design.proved.max_parameter_proved`; docs/theory.md, "Proofs over
+        parameter sets").
     x_ref : sequence of float, optional
         A certified point inside the constraints to back off toward; by default the
         max-margin point (:func:`_max_margin`), moved strictly inside the linear constraints.
+        For ``"lyapunov"``: the start of the proved segment (default the end of the feasible
+        interval opposite the objective when finite, else 0).
     exact : bool
         Also solve the problem under exact stability (``asymdesign.design.exact``), if present.
     eps : float
         Exact-stability threshold: spectral abscissa ``<= -eps``.
+    time_budget : float, optional
+        Seconds allowed to the interval proof (``"lyapunov"`` only).
 
     Returns
     -------
@@ -237,10 +249,20 @@ def max_parameter(family: AffineFamily, objective: Sequence[float],
         ``x``: the solver's optimum (on the criterion boundary); ``certified_x``: a point backed
         off toward ``x_ref`` that the core certifies and that satisfies the constraints exactly.
         ``status`` ``"infeasible"`` when the strict criterion holds nowhere in the constraints,
-        ``"unbounded"`` when ``c^T x`` is unbounded on the certified set.
+        ``"unbounded"`` when ``c^T x`` is unbounded on the certified set. For ``"lyapunov"``
+        see :func:`asymdesign.design.proved.max_parameter_proved`.
+
+    Raises
+    ------
+    ModelError
+        ``"lyapunov"`` with several variables (use :func:`asymdesign.proofs.certify_box`); a
+        varying damping with a criterion; bad shapes.
     """
+    method = design_method(method, proofs=True)
+    if method in PROOF_DESIGN_METHODS:
+        return max_parameter_proved(family, objective, constraints, x_ref=x_ref, exact=exact,
+                                    eps=eps, time_budget=time_budget)
     family.require_fixed_damping("max_parameter")
-    method = design_method(method)
     c = checked_vector("objective", objective, family.dim)
     constraints = checked_constraints(constraints, family.dim)
     if x_ref is None:
@@ -296,6 +318,8 @@ def max_asymmetry(system: System, direction: Any = None, *, method: str = "dampi
     any matrix (a symmetric part changes ``alpha`` too, the family stays affine). ``Ka = 0`` or
     ``D = 0``: status ``"unbounded"``; ``Ks`` not positive definite on ``t >= 0``: ``"infeasible"``.
     ``exact=True`` also computes the exact-stability counterpart (``asymdesign.design.exact``).
+    ``method="lyapunov"``: the largest ``t`` with the whole ``[0, t]`` proved by Lyapunov
+    certificates over pieces (:func:`max_parameter`).
     """
     system = system.dense()
     D = np.asarray(system.Ka if direction is None else direction, dtype=np.float64)

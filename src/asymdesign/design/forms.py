@@ -29,7 +29,12 @@ from ..criteria import METHODS, Invariants
 from ..errors import ModelError
 from .ipopt_options import casadi_module
 
-__all__ = ["BEST_DESIGN_CRITERION", "DESIGN_FORMS", "DesignForm", "design_form", "design_method"]
+__all__ = ["BEST_DESIGN_CRITERION", "DESIGN_FORMS", "PROOF_DESIGN_METHODS", "DesignForm",
+           "design_form", "design_method"]
+
+#: Proof methods that a design may use in place of a criterion's conic form: the segment from
+#: the start proved piecewise (:func:`asymdesign.proofs.certify_interval`), one variable only.
+PROOF_DESIGN_METHODS = ("lyapunov",)
 
 #: The criterion that ``method="best"`` designs with: the damping-weighted certified set contains
 #: Theorem 1's, also under rounding (docs/theory.md, "Certificates").
@@ -165,20 +170,24 @@ def design_form(method: str) -> DesignForm:
     raise ValueError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}")
 
 
-def design_method(method: str, *, best: bool = True) -> str:
+def design_method(method: str, *, best: bool = True, proofs: bool = False) -> str:
     """``method`` checked for a design form; ``"best"`` (when allowed) means
-    :data:`BEST_DESIGN_CRITERION`.
+    :data:`BEST_DESIGN_CRITERION`; with ``proofs=True`` a name of :data:`PROOF_DESIGN_METHODS`
+    is accepted as it is (the caller designs with the proof instead of a conic form).
 
     Raises
     ------
     ValueError
-        For an unknown name (``"best"`` listed as a choice when allowed).
+        For an unknown name (``"best"`` and the proof methods listed as choices when allowed).
     ModelError
         For a criterion without design forms.
     """
     if best and method == "best":
         return BEST_DESIGN_CRITERION
+    if proofs and method in PROOF_DESIGN_METHODS:
+        return method
     if method not in METHODS:
-        extra = ", best" if best else ""
+        extra = (", best" if best else "") + ("".join(f", {m}" for m in PROOF_DESIGN_METHODS)
+                                               if proofs else "")
         raise ValueError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}{extra}")
     return design_form(method).name
