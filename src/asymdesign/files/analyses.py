@@ -73,7 +73,7 @@ COMMON_KEYS = ("type", "name", "title")
 #: Keys of each analysis type (besides :data:`COMMON_KEYS`).
 ANALYSIS_KEYS: dict[str, tuple[str, ...]] = {
     "certify": ("at", "rtol"),
-    "sweep": ("parameters", "fixed", "exact", "method", "refine", "xtol"),
+    "sweep": ("parameters", "fixed", "exact", "method", "refine", "xtol", "proof"),
     "derive": DERIVE_KEYS,
     "design": (*DESIGN_KEYS, "fixed"),
     "grasp": ("wedge", "file", "n", "phi_max_deg", "preload"),
@@ -414,7 +414,11 @@ def parse_certify_analysis(ctx: AnalysisContext, *, default_rtol: float) -> dict
 
 
 def parse_sweep_analysis(ctx: AnalysisContext, *, methods: Sequence[str]) -> dict[str, Any]:
-    """``parameters`` (one or two swept), ``fixed`` (exact, float) and the options."""
+    """``parameters`` (one or two swept), ``fixed`` (exact, float) and the options.
+
+    ``proof`` is ``"auto"`` when not given (prove the range when the swept family is affine),
+    else the boolean given (``true``: required, checked when the system is known).
+    """
     swept = ctx.swept("parameters", max_count=2)
     fixed = ctx.fixed_others(swept)
     e = ctx.entry
@@ -428,8 +432,11 @@ def parse_sweep_analysis(ctx: AnalysisContext, *, methods: Sequence[str]) -> dic
         xtol = ctx.real("xtol")
         if xtol <= 0:
             raise ctx.err("xtol", f"must be positive (got {format_number(xtol)})")
+    proof: bool | str = "auto"
+    if "proof" in e:
+        proof = boolean(ctx.loc, e["proof"], f"{ctx.base}.proof", "proof", "analysis")
     return {"parameters": swept, "fixed": fixed, "method": method, "exact": exact,
-            "refine": refine, "xtol": xtol}
+            "refine": refine, "xtol": xtol, "proof": proof}
 
 
 def parse_loci_analysis(ctx: AnalysisContext) -> dict[str, Any]:

@@ -32,6 +32,7 @@ __all__ = [
     "point_label",
     "preload_summary",
     "progress_line",
+    "proved_range_summary",
     "study_report",
     "sweep_headline",
     "sweep_limits_summary",
@@ -146,6 +147,9 @@ def sweep_limits_summary(p: Any, r: Any, methods: Sequence[str], grid_b: Mapping
             word = "stable" if ex.stable_at_lo else "unstable"
             out.append(f"exact: no sign change of the spectral abscissa on the {limits.n_grid}-"
                        f"point grid ({word} on the whole range)")
+        line = proved_range_summary(p, limits)
+        if line:
+            out.append(line)
     elif stable is not None:
         flips = ", ".join(f"({fmt(lo)}, {fmt(hi)})" for lo, hi in grid_b["exact"]) or "none"
         out.append(f"exact: stability changes on the grid between {p.name} = {flips}")
@@ -153,6 +157,25 @@ def sweep_limits_summary(p: Any, r: Any, methods: Sequence[str], grid_b: Mapping
         wrong = sum(int(np.count_nonzero(r.certified[m] & ~stable)) for m in methods)
         out.append(f"certified but exactly unstable: {wrong} points (must be 0)")
     return out
+
+
+def proved_range_summary(p: Any, limits: Any) -> str:
+    """The range proved by Lyapunov certificates (``StabilityBoundary.proved``), one line.
+
+    ``"proved: s in [lo, t] N/m, 0.9999999 of the exact boundary, N pieces, 0.71 s (Lyapunov
+    certificates over pieces)"``; ``""`` when no proof ran.
+    """
+    pr = getattr(limits, "proved", None)
+    if pr is None:
+        return ""
+    u = f" {p.unit}" if p.unit else ""
+    if pr.proved_upto is None:
+        return f"proved: nothing by Lyapunov certificates ({pr.reason})"
+    frac = limits.proved_fraction
+    share = (f"{frac:.7g} of the exact boundary" if frac is not None else
+             "the whole range" if pr.complete else f"{pr.fraction:.7g} of the range")
+    return (f"proved: {p.name} in [{fmt(pr.lo)}, {fmt(pr.proved_upto, 10)}]{u}, {share}, "
+            f"{pr.n_pieces} pieces, {pr.seconds:.2f} s (Lyapunov certificates over pieces)")
 
 
 def _leading(x: Any, flags: Any) -> tuple[float | None, float | None]:
@@ -218,6 +241,9 @@ def sweep_headline(params: Sequence[Any], r: Any, methods: Sequence[str],
         lim = data["limits"]
         parts = [f"{method_label(m)} {p.name} <= {fmt(lim['criteria'][m]['t'])}"
                  for m in methods]
+        pr = lim.get("proved")
+        if pr is not None and pr["proved_upto"] is not None:
+            parts.append(f"proved {p.name} <= {fmt(pr['proved_upto'])}")
         ex = lim["exact"]
         parts.append(f"exact boundary {p.name} = {fmt(ex['t'])}" if ex["found"] else
                      "exact: no boundary in the range")

@@ -1,8 +1,10 @@
 """``type = "sweep"``: batched certificates on a grid of one or two parameters, with charts.
 
-One parameter: the margin chart and, with ``refine``, the criterion limits by bisection and the
-exact boundary by Brent (:func:`asymdesign.stability_boundary`). Two parameters: the stability
-chart (with ``exact``) or the hierarchy chart.
+One parameter: the margin chart and, with ``refine``, the criterion limits by bisection, the
+exact boundary by Brent and, when the family is affine in the parameter (option ``proof``,
+default: when affine), the range proved by Lyapunov certificates over pieces
+(:func:`asymdesign.stability_boundary`; docs/theory.md, "Proofs over parameter sets"), shaded on
+the margin chart. Two parameters: the stability chart (with ``exact``) or the hierarchy chart.
 """
 
 from __future__ import annotations
@@ -33,9 +35,26 @@ def sweep_options(ctx: AnalysisContext, psys: Any) -> dict[str, Any]:
     from ..sweep import SWEEP_METHODS
 
     o = parse_sweep_analysis(ctx, methods=SWEEP_METHODS)
+    system = substituted(psys, o["fixed"])
+    if o["proof"] is True:
+        _check_proof(ctx, system, o)
     return {"parameters": o["parameters"], "fixed": {n: v[1] for n, v in o["fixed"].items()},
-            "system": substituted(psys, o["fixed"]), "method": o["method"],
-            "exact": o["exact"], "refine": o["refine"], "xtol": o["xtol"]}
+            "system": system, "method": o["method"], "exact": o["exact"],
+            "refine": o["refine"], "xtol": o["xtol"], "proof": o["proof"]}
+
+
+def _check_proof(ctx: AnalysisContext, system: Any, o: dict[str, Any]) -> None:
+    """``proof = true`` needs one swept parameter, ``refine`` and an affine family."""
+    from ..proofs import affine_data
+
+    if len(o["parameters"]) != 1 or not o["refine"]:
+        raise ctx.err("proof", "a proof over the range needs one swept parameter and refine = "
+                      "true")
+    try:
+        affine_data(system)
+    except ModelError as exc:
+        raise ctx.err("proof", f"the swept family is not affine in {o['parameters'][0]}, so no "
+                      f"Lyapunov proof over the range applies ({exc}); set proof = false") from None
 
 
 @register("sweep", options=sweep_options)
@@ -69,15 +88,18 @@ def run_sweep(study: Any, a: Any, w: Writer, quiet: bool) -> AnalysisResult:
         data["certified_but_unstable"] = wrong
     if len(params) == 1:
         p = params[0]
-        ax = chart(lambda: plot_sweep_margin(r, unit=p.unit, methods=methods, title=a.title))
+        limits = None
+        if o["refine"] and p.min < p.max:
+            limits = _refine(o["system"], p, o["xtol"], o.get("proof", "auto"))
+        proved = None if limits is None else limits.proved
+        ax = chart(lambda: plot_sweep_margin(r, unit=p.unit, methods=methods, title=a.title,
+                                             proved=proved))
         charts.append(w.chart(f"{a.name}_margin", ax)[0])
         files += [charts[-1], charts[-1][:-4] + ".svg"]
         grid_b = {m: r.boundary(m) for m in [*methods, *(["exact"] if stable is not None
                                                          else [])]}
         data["grid_boundaries"] = {m: [list(b) for b in v] for m, v in grid_b.items()}
-        limits = None
-        if o["refine"] and p.min < p.max:
-            limits = _refine(o["system"], p, o["xtol"])
+        if limits is not None:
             data["limits"] = limits.to_dict()
             files.append(w.csv(f"{a.name}_limits.csv", _LIMITS_HEADER, limit_rows(limits)))
         summary += sweep_limits_summary(p, r, methods, grid_b, limits, stable)
@@ -101,14 +123,18 @@ def run_sweep(study: Any, a: Any, w: Writer, quiet: bool) -> AnalysisResult:
                           headline=sweep_headline(params, r, methods, data))
 
 
-def _refine(psys: Any, p: Any, xtol: float) -> Any:
+def _refine(psys: Any, p: Any, xtol: float, proof: bool | str = "auto") -> Any:
+    """:func:`asymdesign.stability_boundary` of the swept family (the parametric system itself
+    when ``p`` is its only parameter, so that an affine family gets its proved range)."""
     from ..exact import stability_boundary
 
     def family(t: float) -> Any:
         return psys.at({p.name: t})
 
+    one = [q.name for q in getattr(psys, "params", ())] == [p.name]
     try:
-        return stability_boundary(family, p.min, p.max, n_grid=max(2, p.num), xtol=xtol)
+        return stability_boundary(psys if one else family, p.min, p.max, n_grid=max(2, p.num),
+                                  xtol=xtol, proof=proof if one else False)
     except ValueError as exc:
         raise ModelError(f"boundary search: {exc}") from None
 
@@ -123,7 +149,9 @@ def limit_rows(b: Any) -> list[list[Any]]:
     Returns
     -------
     list of list
-        ``limit, value, bracket_lo, bracket_hi, tolerance, note``.
+        ``limit, value, bracket_lo, bracket_hi, tolerance, note``; with a proof, a last row
+        ``lyapunov_proof`` (value ``proved_upto``, "bracket" the proved range ``[lo, t]``,
+        tolerance the smallest piece).
     """
     rows = []
     for m, lim in b.criteria.items():
@@ -136,4 +164,11 @@ def limit_rows(b: Any) -> list[list[Any]]:
     rows.append(["exact", ex.t, lo, hi, ex.xtol,
                  ex.direction if ex.found else
                  f"no sign change ({'stable' if ex.stable_at_lo else 'unstable'} throughout)"])
+    pr = getattr(b, "proved", None)
+    if pr is not None:
+        frac = b.proved_fraction
+        note = (f"Lyapunov proof, {pr.n_pieces} pieces"
+                + ("" if frac is None else f", {frac:.7f} of the exact boundary"))
+        rows.append(["lyapunov_proof", pr.proved_upto, pr.lo, pr.proved_upto, pr.min_width,
+                     note if pr.proved_upto is not None else pr.reason])
     return rows
