@@ -23,10 +23,10 @@ TWO_DOF = EXAMPLES / "two_dof.toml"  # certified by damping_weighted only
 FLUTTER = EXAMPLES / "two_dof_flutter.toml"  # unstable
 GRASP = EXAMPLES / "grasp3.toml"  # certified by damping_weighted only
 
-JSON_KEYS = {"n", "criteria", "best", "exact", "method", "certified"}
+JSON_KEYS = {"n", "criteria", "proofs", "best", "exact", "method", "certified"}
 CERT_KEYS = {
     "method", "alpha", "beta", "gamma", "gamma_d", "margin", "ratio", "certified", "applicable",
-    "inconclusive", "admissible_scale", "tolerance", "reason",
+    "inconclusive", "admissible_scale", "tolerance", "reason", "proof", "refuted",
 }
 
 
@@ -122,9 +122,10 @@ def test_uncertified_unstable_system_exits_1(capsys: pytest.CaptureFixture[str])
     assert (code, err) == (1, "")
     lines = out.splitlines()
     assert next(li for li in lines if li.startswith("exact:")).endswith("-> not stable")
-    for method in ("shapiro", "damping_weighted"):
+    for method in ("shapiro", "damping_weighted", "lyapunov"):
         assert next(li for li in lines if li.startswith(method)).endswith("not certified")
-    assert "method best (damping_weighted): not certified" in out
+    # the enclosure proves the instability, so "best" reports it
+    assert "method best (enclosure): not certified -- " in out and "proved unstable" in out
 
 
 @pytest.mark.parametrize(
@@ -158,8 +159,10 @@ def test_json_output_has_documented_keys(capsys: pytest.CaptureFixture[str]) -> 
     assert set(data) == JSON_KEYS
     assert data["n"] == 3
     assert set(data["criteria"]) == {"shapiro", "damping_weighted"}
-    for cert in (*data["criteria"].values(), data["best"]):
+    assert set(data["proofs"]) == {"lyapunov", "enclosure"}
+    for cert in (*data["criteria"].values(), *data["proofs"].values(), data["best"]):
         assert set(cert) == CERT_KEYS
+    assert data["proofs"]["lyapunov"]["proof"]["certified"] is True
     assert data["best"]["method"] == "damping_weighted"
     assert data["best"] == data["criteria"]["damping_weighted"]
     assert set(data["exact"]) == {"spectral_abscissa", "stable"}
@@ -188,24 +191,30 @@ def test_not_applicable_criterion(tmp_path: Path, capsys: pytest.CaptureFixture[
     )
     code, out, _ = run(capsys, "certify", path, "--json")
     data = strict_json(out)
-    assert data["best"]["applicable"] is False
-    assert data["best"]["margin"] == "-inf"
+    for method in ("shapiro", "damping_weighted"):
+        assert data["criteria"][method]["applicable"] is False
+        assert data["criteria"][method]["margin"] == "-inf"
+    assert data["best"]["method"] == "enclosure" and data["best"]["refuted"] is True
     assert data["exact"]["stable"] is False
 
 
 def test_rtol_is_passed_through(capsys: pytest.CaptureFixture[str]) -> None:
     # damping_weighted ratio 0.778: certified with the default band, inconclusive with a 50% band
-    code, out, _ = run(capsys, "certify", TWO_DOF, "--json", "--rtol", "0.5")
+    dw = ("--method", "damping_weighted")
+    code, out, _ = run(capsys, "certify", TWO_DOF, "--json", "--rtol", "0.5", *dw)
     assert code == 1
     data = strict_json(out)
     assert data["certified"] is False
     assert data["criteria"]["damping_weighted"]["inconclusive"] is True
     assert data["criteria"]["damping_weighted"]["tolerance"] >= 0.5
-    code, out, _ = run(capsys, "certify", TWO_DOF, "--rtol", "0.5")
+    code, out, _ = run(capsys, "certify", TWO_DOF, "--rtol", "0.5", *dw)
     assert code == 1
     assert "inconclusive" in out
-    code, _, _ = run(capsys, "certify", TWO_DOF, "--rtol", "1e-6")
+    code, _, _ = run(capsys, "certify", TWO_DOF, "--rtol", "1e-6", *dw)
     assert code == 0
+    # "best" then falls back on the Lyapunov proof, whose rounding share is far below 50 %
+    code, out, _ = run(capsys, "certify", TWO_DOF, "--json", "--rtol", "0.5")
+    assert code == 0 and strict_json(out)["best"]["method"] == "lyapunov"
 
 
 def test_formats_give_identical_results(tmp_path: Path, capsys: pytest.CaptureFixture[str]):

@@ -146,7 +146,8 @@ class Comparison:
     ----------
     n : int
     certificates : dict of str to Certificate
-        One per method of ``asymdesign.criteria.METHODS``.
+        One per criterion of ``asymdesign.criteria.METHODS``, then one per proof method that
+        ran (``compare(..., proofs=True)``).
     best : Certificate
         The strongest of them.
     spectral_abscissa : float
@@ -166,9 +167,13 @@ class Comparison:
         return self.stable or not any(c.certified for c in self.certificates.values())
 
     def to_dict(self) -> dict[str, Any]:
+        """``criteria`` (keyed by criterion), ``proofs`` (keyed by proof method; each
+        certificate with the proof's own figures under ``proof``), ``best``, ``exact``."""
         return {
             "n": self.n,
-            "criteria": {m: c.to_dict() for m, c in self.certificates.items()},
+            "criteria": {m: c.to_dict() for m, c in self.certificates.items() if m in METHODS},
+            "proofs": {m: c.to_dict() for m, c in self.certificates.items()
+                       if m not in METHODS},
             "best": self.best.to_dict(),
             "exact": {"spectral_abscissa": self.spectral_abscissa, "stable": self.stable},
         }

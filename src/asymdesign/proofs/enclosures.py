@@ -161,14 +161,14 @@ class Enclosure:
 
     def to_dict(self) -> dict[str, Any]:
         """The figures as plain Python values; the balls are given as counts and the largest
-        radius (``midpoints`` and ``radii`` are on the object)."""
+        radius (``midpoints``, ``radii`` and the wall time ``seconds`` are on the object, so
+        that the same input gives the same output)."""
         return {
             "abscissa_lo": self.abscissa_lo,
             "abscissa_hi": self.abscissa_hi,
             "stable": self.stable,
             "n": self.n,
             "prec": self.prec,
-            "seconds": self.seconds,
             "reason": self.reason,
             "method": self.method,
             "eigenvalues": int(self.midpoints.size),

@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -116,8 +116,11 @@ class LyapunovProof:
         return False
 
     def to_dict(self) -> dict[str, Any]:
-        """Plain-Python fields."""
-        return asdict(self)
+        """Plain-Python fields, without ``seconds`` (so that the same input gives the same
+        output, e.g. in JSON files; the time is on the object)."""
+        out = asdict(self)
+        del out["seconds"]
+        return out
 
 
 # ---------------------------------------------------------------------------------------------
@@ -403,7 +406,7 @@ def lyapunov_proof(system: System, *, rtol: float = 0.0, max_n: int = LYAPUNOV_M
     E_Kd, E_Kp = componentwise_errors(input_error, system.n)
     proof = prove_lyapunov(M, Kd, Kp, np.asarray(X, dtype=np.float64), rtol=rtol, E_Kd=E_Kd,
                            E_Kp=E_Kp)
-    return LyapunovProof(**{**proof.to_dict(), "seconds": time.perf_counter() - t0})
+    return replace(proof, seconds=time.perf_counter() - t0)
 
 
 def componentwise_errors(input_error: Any, n: int
