@@ -22,6 +22,7 @@ import asymdesign as ad
 from asymdesign.errors import ModelError
 from asymdesign.examples import two_dof
 from asymdesign.proofs import (
+    enclosure,
     lyapunov_candidate,
     lyapunov_proof,
     prove_lyapunov,
@@ -48,6 +49,11 @@ def mp_abscissa(system: ad.System, dps: int = 60) -> float:
                 A[n + i, j] = B[i, j]
                 A[n + i, n + j] = C[i, j]
         return float(max(mpmath.re(e) for e in mpmath.eig(A, left=False, right=False)))
+
+
+def assert_not_refuted(system: ad.System) -> None:
+    """The independent ball-arithmetic oracle must not prove a certified system unstable."""
+    assert enclosure(system, time_budget=5.0).stable is not False
 
 
 def reference_abscissa(system: ad.System) -> float:
@@ -204,6 +210,7 @@ def test_no_false_certificate_near_the_exact_boundary(seed, n, log_cond, offset)
     if proof.certified:
         sa = reference_abscissa(system)
         assert sa < 0.0, (seed, n, log_cond, offset, sa, proof)
+        assert_not_refuted(system)
 
 
 @settings(max_examples=150, deadline=None, derandomize=True)
@@ -221,6 +228,7 @@ def test_no_false_certificate_on_random_systems(seed, n, log_cond, skew, indefin
     proof = lyapunov_proof(system)
     if proof.certified:
         assert reference_abscissa(system) < 0.0, (seed, proof)
+        assert_not_refuted(system)
 
 
 def test_input_errors_are_charged_and_cover_perturbations():

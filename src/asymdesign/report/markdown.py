@@ -82,6 +82,10 @@ def certify_point_summary(label: str, c: Any, lyap: Any) -> list[str]:
            f"{_stable(c.stable)} (Lyapunov check: {_stable(lyap.stable)}"
            f"); best certificate {c.best.method}: {c.best.verdict}"]
     for m, cert in c.certificates.items():
+        if cert.proof is not None:  # a proof method: its margin and its own reason
+            out.append(f"  {method_label(m)}: {cert.verdict}, margin {fmt(cert.margin)} "
+                       f"({cert.reason})")
+            continue
         out.append(f"  {method_label(m)}: {cert.verdict}, ratio {fmt(cert.ratio)}, "
                    f"admissible asymmetry scale {fmt(cert.admissible_scale)}")
     return out
