@@ -12,6 +12,10 @@ Three sections, measured in one run; nothing is asserted (measurements, not test
     Random well-conditioned families ``(M, Kd, Ks + t S)`` of size n = 2, 10, 50: the exact
     crossing ``t*`` of the spectral abscissa (Brent to 1e-15) and whether the proof holds at
     ``t* (1 - 10^-k)`` for k = 2, 4, 6, 8 and fails at ``t* (1 + 10^-9)``.
+``intervals``
+    ``--families`` random affine one-parameter families: ``certify_interval`` on ``[0, 2 t*]``;
+    both ends of every proved piece judged by the enclosure, five interior samples by the
+    float spectral abscissa; the proved fraction of ``t*``.
 ``soundness``
     ``--systems`` random systems n = 2..6 (default 10000): near the exact boundary
     (``t* (1 +- 10^-k)``, k = 3, 6, 10, 13), badly conditioned ``M`` (up to 1e12), scalings over
@@ -162,13 +166,58 @@ def soundness(count: int, seed: int) -> None:
     print()
 
 
+def intervals(count: int, seed: int) -> None:
+    print(f"intervals: {count} random affine families t -> (M, Kd, Ks + t S), certify_interval "
+          "on [0, 2 t*], every proved piece judged")
+    from asymdesign.design.family import AffineFamily
+
+    rng = np.random.default_rng(seed)
+    stats = {"families": 0, "pieces": 0, "ends judged stable": 0, "ends undecided": 0,
+             "samples stable": 0, "FALSE": 0}
+    fractions = []
+    t0 = time.perf_counter()
+    for _ in range(count):
+        n = int(rng.integers(2, 5))
+        make, t_star = _family(rng, n, float(rng.choice([1.0, 4.0])), 3.0)
+        if t_star is None:
+            continue
+        base, unit = make(0.0), make(1.0)
+        fam = AffineFamily(base.M, base.Kd, base.Kp, [np.asarray(unit.Kp) - np.asarray(base.Kp)])
+        proof = ad.certify_interval(fam, 0.0, 2.0 * t_star, time_budget=20.0)
+        stats["families"] += 1
+        if proof.proved_upto is not None:
+            fractions.append(proof.proved_upto / t_star)
+        for a, b in proof.pieces:
+            stats["pieces"] += 1
+            for t in (a, b):
+                judge = enclosure(fam.at([t]), time_budget=5.0).stable
+                key = {True: "ends judged stable", None: "ends undecided"}.get(judge, "FALSE")
+                stats[key] += 1
+                if judge is False:
+                    print(f"  FALSE: piece [{a!r}, {b!r}] end {t!r} proved unstable")
+            for t in np.linspace(a, b, 7)[1:-1]:
+                if ad.spectral_abscissa(fam.at([t])) < 0:
+                    stats["samples stable"] += 1
+                else:
+                    stats["FALSE"] += 1
+                    print(f"  FALSE?: sample {t!r} in [{a!r}, {b!r}] not stable in floats")
+    for key, value in stats.items():
+        print(f"  {key:>22}: {value}")
+    if fractions:
+        print(f"  proved fraction of t*: min {min(fractions):.7f}, median "
+              f"{float(np.median(fractions)):.7f}")
+    print(f"  {time.perf_counter() - t0:.1f} s")
+    print()
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("sections", nargs="*", default=["speed", "tightness", "soundness"],
-                        choices=["speed", "tightness", "soundness"])
+    sections = ["speed", "tightness", "soundness", "intervals"]
+    parser.add_argument("sections", nargs="*", default=sections, choices=sections)
     parser.add_argument("--sizes", type=int, nargs="+", default=[100, 500, 1000])
     parser.add_argument("--repeat", type=int, default=2)
     parser.add_argument("--systems", type=int, default=10000)
+    parser.add_argument("--families", type=int, default=100)
     parser.add_argument("--seed", type=int, default=2026)
     args = parser.parse_args(argv)
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
@@ -181,6 +230,8 @@ def main(argv: list[str] | None = None) -> None:
         tightness()
     if "soundness" in args.sections:
         soundness(args.systems, args.seed)
+    if "intervals" in args.sections:
+        intervals(args.families, args.seed)
 
 
 if __name__ == "__main__":
