@@ -225,8 +225,10 @@ def product_with_error(A: np.ndarray, B: np.ndarray, E_A: np.ndarray | None = No
     product adds at most ``2^-1075`` absolutely, which ``k 2^-1070`` covers. The perturbation
     terms are ``|A| E_B + E_A (|B| + E_B)``. The non-negative products ``|A| |B|`` etc. are
     computed in floating point too: a computed ``S`` of a true ``T`` satisfies
-    ``T <= (S + k 2^-1070) / (1 - gamma_k)``; the final few operations are covered by a factor
-    ``1 + 8u``. Overflow gives ``inf`` entries (no bound), never a finite wrong one.
+    ``T <= (S + k 2^-1070) / (1 - gamma_k)``; the final operations (at most ten roundings on
+    the longest path, counting those of ``gamma_k`` and ``1 - gamma_k`` themselves) are
+    covered by a factor ``1 + 16u``. Overflow gives ``inf`` entries (no bound), never a finite
+    wrong one.
     """
     k = A.shape[1]
     floor = k * _UNDERFLOW
@@ -240,7 +242,7 @@ def product_with_error(A: np.ndarray, B: np.ndarray, E_A: np.ndarray | None = No
             err = err + (absA @ E_B + floor)
         if E_A is not None:
             err = err + (E_A @ (absB if E_B is None else absB + E_B) + floor)
-        E = (err / (1.0 - g) + floor) * (1.0 + 8.0 * UNIT_ROUNDOFF)
+        E = (err / (1.0 - g) + floor) * (1.0 + 16.0 * UNIT_ROUNDOFF)
     E[np.isnan(E)] = np.inf
     return C, E
 

@@ -48,7 +48,8 @@ from ..system import System, as_dense
 
 __all__ = ["LYAPUNOV", "LYAPUNOV_BEST_N", "LYAPUNOV_MAX_N", "LyapunovProof", "componentwise_errors",
            "lyapunov_candidate",
-           "lyapunov_proof", "prove_lyapunov", "residual_matrix", "solve_lyapunov"]
+           "lyapunov_proof", "prove_lyapunov", "residual_matrix", "solve_lyapunov",
+           "symmetrization_errors"]
 
 #: Largest ``n`` that :func:`lyapunov_proof` accepts by default: the candidate solves a dense
 #: ``2n x 2n`` Lyapunov equation (Schur decomposition, about ``25 (2n)^3`` flops).
@@ -80,8 +81,8 @@ class LyapunovProof:
     lambda_w : float
         Proved lower bound on ``lambda_min`` of the computed scaled ``W`` (0 when none).
     rounding_w : float
-        Proved upper bound on ``||D_W (W - fl(W)) D_W||_2`` (rounding of the products and of
-        the input's own errors, when given).
+        Proved upper bound on ``||D_W W D_W - fl(D_W fl(W) D_W)||_2`` (rounding of the
+        products, of the scaling where it underflows, and the input's own errors, when given).
     margin : float
         ``lambda_w - rounding_w``: positive when ``W > 0`` is proved.
     ratio : float
@@ -217,17 +218,22 @@ def _sylvester_tt(A: np.ndarray, D: np.ndarray, C: np.ndarray) -> np.ndarray:
 # the proof
 # ---------------------------------------------------------------------------------------------
 def residual_matrix(M: np.ndarray, Kd: np.ndarray, Kp: np.ndarray, X: np.ndarray,
-                    E_Kd: np.ndarray | None = None, E_Kp: np.ndarray | None = None
-                    ) -> tuple[np.ndarray, np.ndarray]:
+                    E_Kd: np.ndarray | None = None, E_Kp: np.ndarray | None = None,
+                    E_M: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """``fl(W)`` with ``W = -(B^T X A + A^T X B)`` and a componentwise bound ``E >= |W - fl(W)|``.
 
     ``P = A^T X B`` is formed blockwise: ``G = X B = [X_:1, X_:2 M]``, ``P_1: = -Kp^T G_2:``,
-    ``P_2: = G_1: - Kd^T G_2:``; ``W = -(P + P^T)`` is exactly symmetric. ``E_Kd``, ``E_Kp``
-    (componentwise bounds on errors of ``Kd``, ``Kp``, e.g. of forming a vertex of a family)
-    are carried through, so the bound holds for every ``Kd'``, ``Kp'`` within them.
+    ``P_2: = G_1: - Kd^T G_2:``; ``W = -(P + P^T)`` is exactly symmetric. ``E_Kd``, ``E_Kp``,
+    ``E_M`` (componentwise bounds on errors of ``Kd``, ``Kp``, ``M``, e.g. of forming a vertex
+    of a family, or the skew parts removed on input) are carried through, so the bound holds
+    for every ``Kd'``, ``Kp'``, ``M'`` within them.
+
+    Each computed non-negative bound below is a sum of at most five rounded operations on
+    bounds that are themselves rounded up; the final factor ``1 + 16u`` covers them with
+    room (``(1 + u)^5 < 1 + 6u``).
     """
     n = M.shape[0]
-    G2, E_G2 = product_with_error(X[:, n:], M)
+    G2, E_G2 = product_with_error(X[:, n:], M, None, E_M)
     G_bot = np.hstack([X[n:, :n], G2[n:]])
     E_bot = np.hstack([np.zeros((n, n)), E_G2[n:]])
     E_top = np.hstack([np.zeros((n, n)), E_G2[:n]])
@@ -239,7 +245,7 @@ def residual_matrix(M: np.ndarray, Kd: np.ndarray, Kp: np.ndarray, X: np.ndarray
         E_P = np.vstack([E_H1, E_top + E_H2 + sum_error(P_bot)])
         P = np.vstack([-H1, P_bot])
         W = -(P + P.T)
-        E_W = (E_P + E_P.T + sum_error(W)) * (1.0 + 4.0 * 2.0 ** -53)
+        E_W = (E_P + E_P.T + sum_error(W)) * (1.0 + 16.0 * 2.0 ** -53)
     E_W[np.isnan(E_W)] = np.inf
     return W, E_W
 
@@ -253,14 +259,29 @@ def _diagonal_exponents(S: np.ndarray) -> np.ndarray | None:
     return -np.floor_divide(np.frexp(d)[1].astype(np.int64), 2)
 
 
-def _scaled(S: np.ndarray, k: np.ndarray) -> np.ndarray | None:
-    """``D S D`` with ``D = diag(2^k)`` if that is exact (checked by scaling back), else None."""
+#: Bound on the error of one power-of-two scaling whose result falls below the normal range
+#: (rounding to nearest errs by at most half the subnormal spacing ``2^-1074``; charged twice
+#: that). Above the normal range's end the scaling is exact.
+_SCALING_ERROR = 2.0 ** -1073
+
+
+def _scaled(S: np.ndarray, k: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+    """``fl(D S D)`` with ``D = diag(2^k)`` and a componentwise bound on its error, or ``None``
+    when an entry is NaN or overflows.
+
+    A scaling by a power of two is exact unless its result is subnormal (then it errs by at
+    most ``2^-1075``) or overflows. Entries whose scaling is not exact (checked by scaling
+    back) are charged :data:`_SCALING_ERROR`; the others 0. (Refusing such entries instead
+    refused many stable systems: the underflow floors of the rounding bound ``E`` are
+    subnormal, and a ``W`` with a diagonal above 2 scales them down inexactly.)
+    """
     pair = k[:, None] + k[None, :]
     with np.errstate(all="ignore"):
         out = np.ldexp(S, pair)
-        if not np.array_equal(np.ldexp(out, -pair), S):
-            return None
-    return out
+        back = np.ldexp(out, -pair)
+    if np.any(np.isnan(S)) or np.any(np.isinf(out) & np.isfinite(S)):
+        return None
+    return out, np.where(back == S, 0.0, _SCALING_ERROR)
 
 
 def _proved_lambda_min(S: np.ndarray, need: float) -> tuple[float, float]:
@@ -283,7 +304,8 @@ def _proved_lambda_min(S: np.ndarray, need: float) -> tuple[float, float]:
 
 def prove_lyapunov(M: np.ndarray, Kd: np.ndarray, Kp: np.ndarray, X: np.ndarray, *,
                    rtol: float = 0.0, E_Kd: np.ndarray | None = None,
-                   E_Kp: np.ndarray | None = None) -> LyapunovProof:
+                   E_Kp: np.ndarray | None = None,
+                   E_M: np.ndarray | None = None) -> LyapunovProof:
     """Prove ``X > 0`` and ``W = -(B^T X A + A^T X B) > 0`` rigorously (module docstring).
 
     Parameters
@@ -295,17 +317,18 @@ def prove_lyapunov(M: np.ndarray, Kd: np.ndarray, Kp: np.ndarray, X: np.ndarray,
         Candidate; symmetrized exactly (``(X + X^T)/2`` in floating point is symmetric, and
         the proof is about that matrix).
     rtol : float
-        Relative band: ``W > 0`` counts as proved only when
-        ``rounding_w (1 + rtol) < lambda_w``.
-    E_Kd, E_Kp : ndarray, optional
-        Componentwise bounds on errors of ``Kd``, ``Kp``: the proof then holds for every
-        system within them.
+        Relative band, finite and ``>= 0`` (else ``ValueError``): ``W > 0`` counts as proved
+        only when ``rounding_w (1 + rtol) < lambda_w``.
+    E_Kd, E_Kp, E_M : ndarray, optional
+        Componentwise bounds on errors of ``Kd``, ``Kp``, ``M``: the proof then holds for
+        every system within them.
 
     Returns
     -------
     LyapunovProof
     """
     t0 = time.perf_counter()
+    rtol = _check_rtol(rtol)
     n = M.shape[0]
     if X.shape != (2 * n, 2 * n):
         raise ModelError(f"X has shape {X.shape}, expected {(2 * n, 2 * n)}")
@@ -313,33 +336,54 @@ def prove_lyapunov(M: np.ndarray, Kd: np.ndarray, Kp: np.ndarray, X: np.ndarray,
         return _failed("the candidate X has non-finite entries (the solver failed)", t0)
     X = 0.5 * (X + X.T)
     kx = _diagonal_exponents(X)
-    Xs = None if kx is None else _scaled(X, kx)
-    if Xs is None:
-        return _failed("X is not positive definite (a diagonal entry is not positive, or its "
-                       "scaling is not exact)", t0)
-    est_x, lam_x = _proved_lambda_min(Xs, 0.0)
+    scaled_x = None if kx is None or not np.all(np.isfinite(X)) else _scaled(X, kx)
+    if scaled_x is None:
+        return _failed("X is not positive definite (a diagonal entry is not positive), or "
+                       "its entries are out of float range", t0)
+    Xs, dX = scaled_x
+    # lambda_min(D X D) >= lambda_min(Xs) - ||D X D - Xs||_2 (Weyl); 0 when the scaling is exact
+    need_x = frobenius_upper(dX) if np.any(dX) else 0.0
+    est_x, lam_x = _proved_lambda_min(Xs, need_x)
     norm_x = frobenius_upper(np.abs(Xs))
-    W, E_W = residual_matrix(M, Kd, Kp, X, E_Kd, E_Kp)
+    W, E_W = residual_matrix(M, Kd, Kp, X, E_Kd, E_Kp, E_M)
     kw = _diagonal_exponents(W)
-    Ws = None if kw is None else _scaled(W, kw)
-    Es = None if kw is None else _scaled(E_W, kw)
-    if Ws is None or Es is None:
+    scaled_w = None if kw is None else _scaled(W, kw)
+    scaled_e = None if kw is None else _scaled(E_W, kw)
+    if scaled_w is None or scaled_e is None:
         return LyapunovProof(False, False, lam_x, 0.0, math.inf, -math.inf, math.inf, est_x,
                              math.nan, norm_x, "W is not positive definite: a diagonal entry "
-                             "of W is not positive (the system may be unstable)",
-                             time.perf_counter() - t0)
+                             "of W is not positive (the system may be unstable), or W is out "
+                             "of float range", time.perf_counter() - t0)
+    (Ws, dW), (Es, dE) = scaled_w, scaled_e
+    extra = dW + dE  # exact: each entry is 0, 2^-1073 or 2^-1072
+    if np.any(extra):
+        with np.errstate(all="ignore"):  # round the sum up: one step above the rounded sum
+            Es = np.where(extra > 0, np.nextafter(Es + extra, np.inf), Es)
     rounding = frobenius_upper(Es)
     need = rounding * (1.0 + rtol) if math.isfinite(rounding) else math.inf
     est_w, lam_w = _proved_lambda_min(Ws, need)
     ratio = rounding / est_w if est_w > 0 else math.inf
     margin = lam_w - rounding if lam_w > 0 else -math.inf
-    x_ok, w_ok = lam_x > 0.0, lam_w > need
+    x_ok, w_ok = lam_x > need_x, lam_w > need
     certified = x_ok and w_ok
     candidate_fails = not (est_x > 0) or not (est_w > 0)
     reason = _reason(certified, candidate_fails, x_ok, est_x, est_w, lam_w, rounding)
     return LyapunovProof(certified, not certified and not candidate_fails, lam_x, lam_w,
                          rounding, margin, ratio, est_x, est_w, norm_x, reason,
                          time.perf_counter() - t0)
+
+
+def _check_rtol(rtol: float) -> float:
+    """``rtol`` as a float, or ``ValueError`` unless it is finite and non-negative: a negative
+    band would lower the requirement below the rounding bound (``rtol <= -1`` drops it),
+    which is no proof."""
+    try:
+        value = float(rtol)
+    except (TypeError, ValueError):
+        raise ValueError(f"rtol must be a finite non-negative number (got {rtol!r})") from None
+    if not (math.isfinite(value) and value >= 0.0):
+        raise ValueError(f"rtol must be a finite non-negative number (got {rtol!r})")
+    return value
 
 
 def _reason(certified: bool, candidate_fails: bool, x_ok: bool, est_x: float, est_w: float,
@@ -372,7 +416,9 @@ def lyapunov_proof(system: System, *, rtol: float = 0.0, max_n: int = LYAPUNOV_M
     ----------
     system : System
         Its matrices as entered (``System.entered``) are the statement's ``M``, ``Kd``,
-        ``Kp``; any real ``Kd`` and ``Kp`` work.
+        ``Kp``; any real ``Kd`` and ``Kp`` work. The skew parts removed from ``M`` and ``Kd``
+        on input are charged as errors (:func:`symmetrization_errors`), so a certificate holds
+        for the stored, symmetrized matrices too, as the criteria's do.
     rtol : float
         Relative band of :func:`prove_lyapunov`.
     max_n : int
@@ -388,7 +434,10 @@ def lyapunov_proof(system: System, *, rtol: float = 0.0, max_n: int = LYAPUNOV_M
     ------
     ModelError
         When ``n > max_n``.
+    ValueError
+        When ``rtol`` is negative or not finite.
     """
+    _check_rtol(rtol)
     if system.n > max_n:
         raise ModelError(f"lyapunov: n = {system.n} exceeds the dense size limit {max_n} "
                          "(the candidate is a dense 2n x 2n Lyapunov solve); pass max_n= to "
@@ -401,9 +450,43 @@ def lyapunov_proof(system: System, *, rtol: float = 0.0, max_n: int = LYAPUNOV_M
         except (la.LinAlgError, ValueError) as exc:
             return _failed(f"no candidate X: the Lyapunov solver failed ({exc})", t0)
     E_Kd, E_Kp = componentwise_errors(input_error, system.n)
+    E_M, S_Kd = symmetrization_errors(system)
+    E_Kd = _add_up(E_Kd, S_Kd)
     proof = prove_lyapunov(M, Kd, Kp, np.asarray(X, dtype=np.float64), rtol=rtol, E_Kd=E_Kd,
-                           E_Kp=E_Kp)
+                           E_Kp=E_Kp, E_M=E_M)
     return LyapunovProof(**{**proof.to_dict(), "seconds": time.perf_counter() - t0})
+
+
+def symmetrization_errors(system: System) -> tuple[np.ndarray | None, np.ndarray | None]:
+    """Componentwise bounds ``(E_M, E_Kd)`` on ``|stored - entered|`` for ``M`` and ``Kd``
+    (``None`` where the matrix was not symmetrized on input).
+
+    The criteria charge the skew parts removed on input (:attr:`System.removed_skew`), so a
+    certificate holds for the matrices as entered *and* as stored; charging them here gives the
+    Lyapunov proof the same meaning (else it could certify an entered ``M`` whose stored,
+    symmetrized ``M`` makes the system unstable, within ``1e-10`` of the boundary).
+    ``fl(a - b)`` errs by at most ``u |a - b|``, so ``|a - b| <= |fl(a - b)| (1 + 2u)``; the
+    product's own rounding is covered by ``1 + 4u``.
+    """
+    out: list[np.ndarray | None] = []
+    for key, stored in (("M", system.M), ("Kd", system.Kd)):
+        if key not in system.removed_skew:
+            out.append(None)
+            continue
+        with np.errstate(all="ignore"):
+            E = np.abs(as_dense(stored) - as_dense(system.entered(key))) * (
+                1.0 + 4.0 * 2.0 ** -53)
+        E[np.isnan(E)] = np.inf
+        out.append(E)
+    return out[0], out[1]
+
+
+def _add_up(A: np.ndarray | None, B: np.ndarray | None) -> np.ndarray | None:
+    """``A + B`` of non-negative bounds, rounded up (``None`` stands for zero)."""
+    if A is None or B is None:
+        return B if A is None else A
+    with np.errstate(all="ignore"):
+        return (A + B) * (1.0 + 4.0 * 2.0 ** -53)
 
 
 def componentwise_errors(input_error: Any, n: int
