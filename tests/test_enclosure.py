@@ -303,7 +303,7 @@ def test_result_fields_and_to_dict():
     s = system([[2.0, 0.3], [0.3, 1.0]], [[1.0, 0.1], [0.1, 0.5]], [[3.0, 1.0], [-0.5, 2.0]])
     enc = enclosure(s)
     d = enc.to_dict()
-    assert set(d) == {"abscissa_lo", "abscissa_hi", "stable", "n", "prec", "seconds", "reason",
+    assert set(d) == {"abscissa_lo", "abscissa_hi", "stable", "n", "prec", "reason",
                       "method", "eigenvalues", "clusters", "max_radius"}
     assert d["n"] == 2 and d["eigenvalues"] == 4 and d["prec"] == 53
     assert d["method"] == "isolated" and d["clusters"] == 4

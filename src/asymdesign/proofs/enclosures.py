@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from fractions import Fraction
 from typing import Any
 
@@ -585,7 +585,17 @@ def _run(system: System, rtol: float, input_error: Any = None) -> Enclosure:
                                        for k in ("Ks", "Kd", "Ka", "G")):
         raise ModelError("method: the enclosure takes the matrices exactly and cannot charge "
                          "an input error (use method='lyapunov' or a criterion)")
-    return enclosure(system, time_budget=ENCLOSURE_TIME_BUDGET)
+    entered = enclosure(system, time_budget=ENCLOSURE_TIME_BUDGET)
+    if not system.removed_skew:
+        return entered
+    # M or Kd were symmetrized on input: a certificate speaks of the entered *and* the stored
+    # system (as the criteria, which charge the removed skew); decide only where both agree
+    stored = enclosure(System(system.M, system.Kd, system.Kp), time_budget=ENCLOSURE_TIME_BUDGET)
+    if entered.stable == stored.stable:
+        return entered
+    return replace(entered, stable=None, reason=(
+        f"the system as entered and as stored (M or Kd symmetrized) disagree: entered "
+        f"{entered.reason}; stored {stored.reason}: undecided"))
 
 
 #: The registry entry (``certify(system, method="enclosure")``); it can also prove instability.
