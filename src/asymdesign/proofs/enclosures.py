@@ -250,7 +250,9 @@ def _balance_exponents(F: np.ndarray, sweeps: int = 30) -> np.ndarray:
             c, r = float(A[:, i].sum()), float(A[i, :].sum())
             if c == 0.0 or r == 0.0 or not math.isfinite(c + r):
                 continue
-            e = round(0.5 * math.log2(r / c))
+            # log2 of each sum separately: r / c overflows for a subnormal c (Kp = 5e-324);
+            # a step is capped so that 2^e and 2^-e are finite floats
+            e = max(-1000, min(1000, round(0.5 * (math.log2(r) - math.log2(c)))))
             if e == 0 or c * 2.0**e + r * 2.0**-e >= 0.95 * (c + r):
                 continue
             A[:, i] *= 2.0**e
