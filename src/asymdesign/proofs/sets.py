@@ -31,6 +31,7 @@ import math
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
+from fractions import Fraction
 from typing import Any
 
 import numpy as np
@@ -41,6 +42,7 @@ from ..rigorous import UNIT_ROUNDOFF
 from .lyapunov import lyapunov_candidate, prove_lyapunov
 
 __all__ = ["AffineData", "BoxProof", "IntervalProof", "affine_data", "affine_parts",
+           "affine_parts_with_error",
            "certify_box", "certify_interval", "formation_bound", "prove_piece"]
 
 _EPS = 2.0 * UNIT_ROUNDOFF
@@ -55,17 +57,57 @@ _INTERVAL_DEPTH, _BOX_DEPTH = 24, 8
 # family data
 # ---------------------------------------------------------------------------------------------
 def affine_parts(mat: Any, params: Sequence[Any], name: str) -> tuple[np.ndarray, list[np.ndarray]]:
-    """``X0`` and ``[X_i]`` with ``mat(x) = X0 + sum_i x_i X_i`` for a SymPy matrix ``mat``.
+    """``X0`` and ``[X_i]`` with ``mat(x) = X0 + sum_i x_i X_i`` for a SymPy matrix ``mat``
+    (each coefficient rounded to the nearest float; :func:`affine_parts_with_error` also bounds
+    that rounding).
 
     Raises
     ------
     ModelError
         Naming ``name[i][j]`` when an entry is not affine in ``params`` (a polynomial of total
-        degree at most 1 with numeric coefficients).
+        degree at most 1 with real numeric coefficients).
+    """
+    X0, X, _, _ = affine_parts_with_error(mat, params, name)
+    return X0, X
+
+
+def _rounding_error(c: Any, f: float) -> float:
+    """A float ``>= |c - f|`` for the exact SymPy number ``c`` and its float ``f``."""
+    import sympy as sp
+
+    if not math.isfinite(f):
+        return math.inf
+    if c.is_Rational or c.is_Float:
+        d = abs(Fraction(int(sp.Rational(c).p), int(sp.Rational(c).q)) - Fraction(f))
+        if d == 0:
+            return 0.0
+    else:  # irrational (sqrt(2), pi, ...): 40 digits of |c - f|, doubled for safety
+        d = Fraction(str(sp.N(abs(c - sp.Rational(f)), 40))) * 2
+    try:
+        e = float(d)
+    except OverflowError:
+        return math.inf
+    return math.nextafter(e, math.inf) if Fraction(e) < d else e
+
+
+def affine_parts_with_error(mat: Any, params: Sequence[Any], name: str
+                            ) -> tuple[np.ndarray, list[np.ndarray], np.ndarray | None,
+                                       list[np.ndarray] | None]:
+    """:func:`affine_parts` and componentwise bounds ``E0 >= |X0 - X0_exact|``,
+    ``E_i >= |X_i - X_i_exact|`` on the rounding of the exact SymPy coefficients to floats
+    (``None, None`` when every coefficient is a float exactly, e.g. integers and dyadic
+    rationals such as ``1/4``; ``1/3``, ``sqrt(2)`` or ``10^-400`` are not).
+
+    Raises
+    ------
+    ModelError
+        Naming ``name[i][j]`` when an entry is not affine in ``params`` or has a non-real
+        coefficient.
     """
     import sympy as sp
 
-    for (i, j), e in np.ndenumerate(np.array(mat.tolist(), dtype=object)):
+    entries = np.array(mat.tolist(), dtype=object)
+    for (i, j), e in np.ndenumerate(entries):
         try:
             poly = sp.Poly(sp.expand(e), *params) if params else None
         except sp.PolynomialError:
@@ -74,15 +116,39 @@ def affine_parts(mat: Any, params: Sequence[Any], name: str) -> tuple[np.ndarray
                        or not all(c.is_number for c in poly.coeffs())):
             raise ModelError(f"{name}[{i}][{j}] = {e} is not affine in the parameters")
     zero = dict.fromkeys(params, 0)
-    X0 = np.array(mat.subs(zero).evalf(), dtype=np.float64)
-    X = [np.array(mat.diff(p).subs(zero).evalf(), dtype=np.float64) for p in params]
-    return X0, X
+    parts = [mat.subs(zero)] + [mat.diff(p).subs(zero) for p in params]
+    values, errors, exact = [], [], True
+    for part in parts:
+        V = np.zeros(entries.shape)
+        E = np.zeros(entries.shape)
+        for (i, j), c in np.ndenumerate(np.array(part.tolist(), dtype=object)):
+            c = sp.sympify(c)
+            if not (c.is_number and c.is_real is not False and sp.im(c.evalf(30)) == 0):
+                raise ModelError(f"{name}[{i}][{j}] has a non-real or non-numeric coefficient "
+                                 f"({c})")
+            try:
+                V[i, j] = float(c.evalf(30))
+            except (TypeError, ValueError):
+                raise ModelError(f"{name}[{i}][{j}]: the coefficient {c} is not a real number"
+                                 ) from None
+            E[i, j] = _rounding_error(c, V[i, j])
+        exact = exact and not np.any(E)
+        values.append(V)
+        errors.append(E)
+    if exact:
+        return values[0], values[1:], None, None
+    return values[0], values[1:], errors[0], errors[1:]
 
 
 @dataclass(frozen=True)
 class AffineData:
     """The numeric data of an affine family (see the module docstring): ``M``, ``Kd``, ``D``,
-    ``K0``, ``K`` and the variable ``names``; ``D`` and ``K`` have one matrix per variable."""
+    ``K0``, ``K`` and the variable ``names``; ``D`` and ``K`` have one matrix per variable.
+
+    ``err_Kd``, ``err_D``, ``err_K0``, ``err_K`` (``None``: the floats are the family) bound
+    componentwise the rounding of a ``ParametricSystem``'s exact coefficients to these floats;
+    the vertex proofs charge them (:func:`prove_piece`), so that the proof is about the exact
+    family the user entered, not its rounded copy."""
 
     M: np.ndarray
     Kd: np.ndarray
@@ -90,6 +156,10 @@ class AffineData:
     K0: np.ndarray
     K: tuple[np.ndarray, ...]
     names: tuple[str, ...]
+    err_Kd: np.ndarray | None = None
+    err_D: tuple[np.ndarray, ...] | None = None
+    err_K0: np.ndarray | None = None
+    err_K: tuple[np.ndarray, ...] | None = None
 
     @property
     def dim(self) -> int:
@@ -142,12 +212,22 @@ def affine_data(family: Any) -> AffineData:
         if free:
             raise ModelError(f"M depends on the parameters ({', '.join(sorted(map(str, free)))})"
                              ": a proof over a parameter set needs a fixed M")
-        M = _square("M", np.array(family.M.evalf(), dtype=np.float64), None)
-        Kd0, D = affine_parts(family.Kd, params, "Kd")
-        K0, K = affine_parts(family.Kp, params, "Kp")
+        M_exact, _, E_M, _ = affine_parts_with_error(family.M, [], "M")
+        if E_M is not None:
+            # the proof's B = diag(I, M) is taken exactly: a rounded M is another system
+            raise ModelError("M has coefficients that are not floats exactly (e.g. 1/3 or "
+                             "sqrt(2)): a proof over a parameter set takes M exactly; enter M "
+                             "with float (dyadic) entries, or scale the equation")
+        M = _square("M", M_exact, None)
+        Kd0, D, eKd, eD = affine_parts_with_error(family.Kd, params, "Kd")
+        K0, K, eK0, eK = affine_parts_with_error(family.Kp, params, "Kp")
         n = M.shape[0]
         return AffineData(M, _square("Kd", Kd0, n), tuple(D), _square("K0", K0, n), tuple(K),
-                          tuple(str(getattr(p, "name", p)) for p in params))
+                          tuple(str(getattr(p, "name", p)) for p in params),
+                          err_Kd=None if eKd is None else eKd,
+                          err_D=None if eKd is None else tuple(eD),
+                          err_K0=None if eK0 is None else eK0,
+                          err_K=None if eK0 is None else tuple(eK))
     raise ModelError(f"a proof over a parameter set needs an affine family (M, Kd, K0, K, D) or "
                      f"a ParametricSystem (got {type(family).__name__}): a general callable "
                      "gives no vertex theorem")
@@ -196,6 +276,25 @@ def formation_bound(X0: np.ndarray, X: Sequence[np.ndarray], v: np.ndarray
         E = max(4.0, k + 2.0) * _EPS * T + (k + 1) * _FLOOR
     E[~np.isfinite(E)] = np.inf
     return S, E
+
+
+def _charge_input(E: np.ndarray | None, E0: np.ndarray | None,
+                  Es: Sequence[np.ndarray] | None, v: np.ndarray) -> np.ndarray | None:
+    """``E`` plus a bound on ``|X0 - X0_exact| + sum_i |v_i| |X_i - X_i_exact|`` (the input
+    rounding of :class:`AffineData`), rounded up: ``k + 1`` non-negative terms summed with at
+    most ``k + 1`` roundings each (``gamma_{k+1} <= (k + 2) eps``), one more addition to ``E``,
+    and a floor for products that underflow. ``E`` itself when there is no input rounding."""
+    if E0 is None:
+        return E
+    k = len(Es)
+    with np.errstate(over="ignore", invalid="ignore"):
+        extra = np.array(E0, dtype=np.float64)
+        for vi, Ei in zip(v, Es, strict=True):
+            extra = extra + abs(float(vi)) * Ei
+        extra = extra * (1.0 + (k + 2.0) * _EPS) + (k + 1) * _FLOOR
+        out = extra if E is None else (E + extra) * (1.0 + _EPS)
+    out[~np.isfinite(out)] = np.inf
+    return out
 
 
 def _point(data: AffineData, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -247,6 +346,8 @@ def prove_piece(data: AffineData, lo: Sequence[float], hi: Sequence[float], *,
         v = np.array(v)
         Kd_v, E_Kd = formation_bound(data.Kd, data.D, v)
         Kp_v, E_Kp = formation_bound(data.K0, data.K, v)
+        E_Kd = _charge_input(E_Kd, data.err_Kd, data.err_D, v)
+        E_Kp = _charge_input(E_Kp, data.err_K0, data.err_K, v)
         proof = prove_lyapunov(data.M, Kd_v, Kp_v, X, rtol=rtol, E_Kd=E_Kd, E_Kp=E_Kp)
         count += 1
         if not proof.certified:
@@ -350,6 +451,13 @@ def _check_limits(name: str, lo: Any, hi: Any) -> tuple[float, float]:
     if not lo < hi:
         raise ModelError(f"{name}: need lo < hi (got lo={lo}, hi={hi})")
     return lo, hi
+
+
+def _default_width(lo: float, hi: float, depth: int) -> float:
+    """``(hi - lo) 2^-depth`` without overflow (``hi - lo`` may exceed the float range) and at
+    least the smallest subnormal (it may underflow to 0 for a tiny interval)."""
+    w = hi * 2.0 ** -depth - lo * 2.0 ** -depth
+    return max(w, math.ulp(0.0))
 
 
 def _check_options(max_pieces: int, time_budget: float | None, rtol: float) -> None:
@@ -475,7 +583,7 @@ def certify_interval(family: Any, lo: float, hi: float, *, min_width: float | No
                          f"parameters: {', '.join(data.names)}); use certify_box")
     lo, hi = _check_limits("certify_interval", lo, hi)
     _check_options(max_pieces, time_budget, rtol)
-    width = (hi - lo) * 2.0 ** -_INTERVAL_DEPTH if min_width is None else float(min_width)
+    width = _default_width(lo, hi, _INTERVAL_DEPTH) if min_width is None else float(min_width)
     if not (math.isfinite(width) and width > 0):
         raise ModelError(f"min_width must be positive and finite (got {min_width})")
     name = data.names[0]
@@ -623,7 +731,7 @@ def certify_box(family: Any, box: Sequence[Sequence[float]], *,
     lo = np.array([a for a, _ in lims])
     hi = np.array([b for _, b in lims])
     if min_width is None:
-        width = (hi - lo) * 2.0 ** -_BOX_DEPTH
+        width = np.array([_default_width(a, b, _BOX_DEPTH) for a, b in zip(lo, hi, strict=True)])
     else:
         width = np.broadcast_to(np.asarray(min_width, dtype=np.float64), lo.shape).copy()
     if not (np.all(np.isfinite(width)) and np.all(width > 0)):
