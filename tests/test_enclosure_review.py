@@ -13,18 +13,19 @@ import pytest
 import sympy as sp
 
 pytest.importorskip("flint")
-import flint  # noqa: E402
+import flint
 
-from asymdesign import System  # noqa: E402
-from asymdesign.proofs import enclosure  # noqa: E402
-from asymdesign.proofs.enclosures import arb_lower, arb_upper  # noqa: E402
+from asymdesign import System
+from asymdesign.proofs import enclosure
+from asymdesign.proofs.enclosures import arb_lower, arb_upper
 
 _lam = sp.Symbol("lam")
 
 
 def _exact_abscissa(M, Kd, Kp):
     def Q(A):
-        return sp.Matrix([[sp.Rational(Fraction(float(x))) for x in row] for row in np.atleast_2d(A)])
+        return sp.Matrix([[sp.Rational(Fraction(float(x))) for x in row]
+                          for row in np.atleast_2d(A)])
 
     poly = sp.Poly((_lam**2 * Q(M) + _lam * Q(Kd) + Q(Kp)).det(), _lam)
     with mp.workdps(60):

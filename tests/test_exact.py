@@ -435,7 +435,8 @@ def test_boundary_bad_arguments(kwargs):
 def test_compare_to_dict_structure():
     cmp = ad.compare(two_dof(0.2))
     out = cmp.to_dict()
-    assert set(out) == {"n", "criteria", "best", "exact"}
+    assert set(out) == {"n", "criteria", "proofs", "best", "exact"}
+    assert set(out["proofs"]) == {"lyapunov", "enclosure"}
     assert out["n"] == 2
     assert set(out["criteria"]) == {"shapiro", "damping_weighted"}
     assert set(out["exact"]) == {"spectral_abscissa", "stable"}
@@ -463,13 +464,18 @@ def test_compare_consistent_on_random_systems():
         assert cmp.stable == (cmp.spectral_abscissa < 0)
         if any(c.certified for c in cmp.certificates.values()):
             assert cmp.best.certified and cmp.stable
+        if any(c.certified for m, c in cmp.certificates.items() if m in ad.METHODS):
             counts["certified"] += 1
         elif cmp.stable:
-            counts["uncertified stable"] += 1
+            counts["uncertified stable"] += 1  # by the criteria (a proof may certify it)
         counts["stable" if cmp.stable else "unstable"] += 1
-        # best = certified first, then smallest ratio
-        assert cmp.best.ratio == min(c.ratio for c in cmp.certificates.values()
-                                     if c.certified == cmp.best.certified)
+        # best = a certifying criterion with the smallest ratio, else the first deciding proof
+        criteria = [c for m, c in cmp.certificates.items() if m in ad.METHODS]
+        if any(c.certified for c in criteria):
+            assert cmp.best.method in ad.METHODS
+            assert cmp.best.ratio == min(c.ratio for c in criteria if c.certified)
+        elif cmp.best.method not in ad.METHODS:
+            assert cmp.best.certified or cmp.best.refuted or cmp.best.inconclusive
     # the sample exercises every branch of `consistent`
     assert min(counts.values()) >= 10, counts
 

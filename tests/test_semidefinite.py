@@ -37,7 +37,7 @@ def companion(M: np.ndarray, Kd: np.ndarray, Kp: np.ndarray) -> np.ndarray:
 def assert_not_applicable(system: ad.System, **kw) -> None:
     certs = certificates(system, **kw)
     assert set(certs) == set(ad.METHODS)
-    for cert in (*certs.values(), ad.certify(system, **kw)):
+    for cert in (*certs.values(), ad.certify(system, proofs=False, **kw)):
         assert not cert.applicable and not cert.certified and not cert.inconclusive
         assert cert.verdict == "not applicable"
         assert cert.reason == REASON
@@ -178,7 +178,8 @@ def test_batch_not_applicable_not_invalid(n: int) -> None:
         for m in (*ad.METHODS, "best"):
             assert not res.applicable[m][i] and not res.inconclusive[m][i]
             assert res.ratio[m][i] == math.inf
-        cert, single = res[i], ad.certify(ad.System(M[i], Kd[i], Kp[i]))  # figures to rounding
+        single = ad.certify(ad.System(M[i], Kd[i], Kp[i]), proofs=False)  # figures to rounding
+        cert = res[i]
         assert (cert.verdict, cert.reason, cert.method) == (single.verdict, REASON, single.method)
         assert cert.alpha == pytest.approx(single.alpha, rel=1e-14)
     with pytest.raises(ad.ModelError, match=r"^Kd\[3\] is not positive semidefinite"):
@@ -245,7 +246,10 @@ def test_coupled_singular_damping_is_stable_against_the_companion() -> None:
         assert ad.spectral_abscissa(s, algorithm) == pytest.approx(sa, abs=1e-12)
     comparison = ad.compare(s)
     assert comparison.stable and comparison.spectral_abscissa == pytest.approx(sa, abs=1e-12)
-    assert comparison.best.verdict == "not applicable"  # the criteria cannot say it
+    for m in ad.METHODS:  # the criteria cannot say it; the proofs do
+        assert comparison.certificates[m].verdict == "not applicable"
+    assert comparison.best.certified and comparison.best.method == "lyapunov"
+    assert comparison.certificates["enclosure"].certified
 
 
 def test_undamped_abscissa_is_at_least_zero() -> None:
@@ -294,7 +298,7 @@ def test_cli_certify_prints_not_applicable_and_exits_1(tmp_path: Path) -> None:
     path.write_text(json.dumps({"name": "rotor", "M": M.tolist(), "Kd": Kd.tolist(),
                                 "Kp": Kp.tolist()}), encoding="utf-8")
     proc = _cli("certify", str(path))
-    assert proc.returncode == 1, proc.stderr
+    assert proc.returncode == 0, proc.stderr  # the Lyapunov proof certifies it
     assert proc.stderr == ""
     lines = proc.stdout.splitlines()
     rows = [ln for ln in lines if ln.split() and ln.split()[0] in ad.METHODS]
@@ -304,11 +308,12 @@ def test_cli_certify_prints_not_applicable_and_exits_1(tmp_path: Path) -> None:
     assert len(exact) == 1 and float(exact[0].split()[3]) == pytest.approx(sa, rel=1e-5)
     assert exact[0].endswith("-> stable")
     verdict = [ln for ln in lines if ln.startswith("method best")]
-    assert verdict == [f"method best (shapiro): not applicable -- {REASON}"]
-    proc = _cli("certify", str(path), "--json")
+    assert len(verdict) == 1 and verdict[0].startswith("method best (lyapunov): certified")
+    proc = _cli("certify", str(path), "--json", "--method", "shapiro")
     assert proc.returncode == 1
     data = json.loads(proc.stdout)
-    assert data["certified"] is False and data["best"]["reason"] == REASON
+    assert data["certified"] is False and data["criteria"]["shapiro"]["reason"] == REASON
+    assert data["best"]["method"] == "lyapunov" and data["best"]["certified"] is True
     assert data["exact"]["stable"] is True
 
 
@@ -331,7 +336,11 @@ def test_decay_rate_and_convex_design_speak_of_kd() -> None:
     from asymdesign.design.family import AffineFamily
 
     s = ad.System(*COUPLED)
-    assert not decay_rate(s).certified
+    assert not decay_rate(s, "damping_weighted").certified
+    # the proof certifies stability, but a shifted system's damping Kd - 2 sigma M is indefinite
+    # for every sigma > 0 (not a System), so the proved decay rate is 0
+    rate = decay_rate(s)
+    assert rate.certified and rate.method == "lyapunov" and rate.sigma == 0.0
     fam = AffineFamily(np.eye(2), np.diag([1.0, 0.0]), COUPLED[2],
                        [[[0.0, 1.0], [-1.0, 0.0]]])
     with pytest.raises(ad.ModelError, match=r"^Kd is only positive semidefinite"):

@@ -6,6 +6,7 @@ characteristic polynomial at its ends (sympy + mpmath, independent of the librar
 
 from __future__ import annotations
 
+import itertools
 from fractions import Fraction
 
 import mpmath as mp
@@ -45,7 +46,7 @@ def _exact_abscissa(M, Kd, Kp):
 def _exact_point(X0, Xs, v):
     n = X0.shape[0]
     return [[Fraction(float(X0[i, j])) + sum(Fraction(float(vi)) * Fraction(float(X[i, j]))
-                                             for vi, X in zip(v, Xs))
+                                             for vi, X in zip(v, Xs, strict=True))
              for j in range(n)] for i in range(n)]
 
 
@@ -144,7 +145,7 @@ def _check_interval_bookkeeping(p):
     assert pieces == sorted(pieces)
     for a, b in pieces:
         assert p.lo <= a <= b <= p.hi
-    for (_, b1), (a2, _) in zip(pieces, pieces[1:]):
+    for (_, b1), (a2, _) in itertools.pairwise(pieces):
         assert b1 <= a2  # no overlap
     if p.proved_upto is not None:
         run = p.lo
@@ -190,12 +191,13 @@ def test_box_battery(seed):
     vol = 0.0
     for group in (b.pieces, b.failed, b.unexplored):
         for piece in group:
-            vol += np.prod([(hi - lo) / (B - A) for (lo, hi), (A, B) in zip(piece, box)])
+            vol += np.prod([(hi - lo) / (B - A)
+                            for (lo, hi), (A, B) in zip(piece, box, strict=True)])
     assert vol == pytest.approx(1.0, rel=1e-12)  # the pieces tile the box
     if b.stopped:
         assert not b.whole
     for piece in b.pieces:
-        for x in [(lo, hi) for lo, hi in piece]:
+        for _x in [(lo, hi) for lo, hi in piece]:
             assert box[0][0] <= piece[0][0] <= piece[0][1] <= box[0][1]
         corners = [np.array(c) for c in np.array(np.meshgrid(*piece)).reshape(2, -1).T]
         corners.append(np.array([np.mean(s) for s in piece]))

@@ -73,9 +73,10 @@ def check_sound(system: ad.System) -> dict[str, ad.Certificate]:
             )
     for c in certs.values():
         assert not (c.certified and c.inconclusive)
-        assert c.certified == (c.ratio < 1.0 and c.certified)  # certified implies ratio < 1
         if c.certified:
-            assert c.ratio < 1.0 and c.margin > 0.0 and c.applicable
+            assert c.margin > 0.0 and c.applicable
+            if c.proof is None:  # a criterion: certified implies ratio < 1
+                assert c.ratio < 1.0
     return certs
 
 
@@ -116,10 +117,12 @@ def test_both_verdicts_occur_in_the_property_sample():
         s = random_system(int(rng.integers(2**32)), int(rng.integers(2, 9)),
                           float(rng.uniform(0, 6)), float(rng.choice([0.5, 1.0, 3.0, 20.0])))
         c = check_sound(s)["best"]
+        criterion = ad.certify(s, proofs=False)  # the strongest criterion alone
         stable = ad.is_stable(s)
-        certified += c.certified
+        certified += criterion.certified
         unstable += not stable
-        uncertified_stable += stable and not c.certified
+        uncertified_stable += stable and not criterion.certified
+        assert c.certified >= criterion.certified  # the proofs only ever add certificates
     assert certified > 50 and unstable > 20 and uncertified_stable > 20
 
 
@@ -151,19 +154,21 @@ def test_tight_isotropic_boundary_exact_and_criterion_agree():
         certs = check_sound(s)
         if factor <= 1 - 1e-6:
             assert certs["shapiro"].certified and certs["damping_weighted"].certified
-        if abs(factor - 1) < 1e-9:
-            assert not any(c.certified for c in certs.values())
+        if abs(factor - 1) < 1e-9:  # the criteria cannot tell; a proof may (check_sound judges)
+            assert not any(c.certified for c in certs.values() if c.proof is None)
         if factor >= 1 + 1e-6:
             assert not ad.is_stable(s)
 
 
 def test_not_applicable_when_ks_indefinite():
     s = ad.System(np.eye(2), np.eye(2), np.array([[1.0, 0.2], [-0.2, -0.5]]))
-    for method in (*ad.METHODS, "best"):
+    for method in ad.METHODS:
         c = ad.certify(s, method)
         assert not c.applicable and not c.certified and not c.inconclusive
         assert c.ratio == math.inf and c.admissible_scale == 0.0
         assert "not positive definite" in c.reason
+    best = ad.certify(s)  # the enclosure proves the saddle unstable
+    assert not best.certified and best.refuted and best.method == "enclosure"
     # Ks positive semidefinite and singular with Ka = 0: a zero eigenvalue, never certified
     s0 = ad.System(np.eye(2), np.eye(2), np.diag([1.0, 0.0]))
     c0 = ad.certify(s0)

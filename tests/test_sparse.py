@@ -234,9 +234,9 @@ def test_indefinite_ks_is_not_applicable_on_the_sparse_path():
     lam = np.linalg.eigvalsh(Ks.toarray())
     Ks = Ks - sp.identity(n) * float(np.median(lam))
     system = ad.System(M, Kd, Ks + banded_skew(rng, n, 1))
-    cert = ad.certify(system, path="sparse")
+    cert = ad.certify(system, path="sparse", proofs=False)
     assert not cert.applicable and not cert.certified
-    assert cert.alpha < 0 and ad.certify(system, path="dense").alpha < 0
+    assert cert.alpha < 0 and ad.certify(system, "shapiro", path="dense").alpha < 0
 
 
 def test_symmetric_stiffness_has_zero_gamma():

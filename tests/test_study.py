@@ -14,6 +14,7 @@ from typing import Any
 import pytest
 
 from asymdesign.errors import ModelError
+from asymdesign.files import dumps_json
 from asymdesign.study import (
     StudyResult,
     add_study_parser,
@@ -195,8 +196,8 @@ def test_run_study_result_quiet_and_html(tmp_path: Path, capsys) -> None:
     assert isinstance(res, StudyResult)
     assert [a.type for a in res.analyses] == ["sweep", "certify"]
     assert all(res.path(f).is_file() for f in res.outputs)
-    d = res.to_dict()
-    assert json.loads(json.dumps(d, allow_nan=False))["analyses"][1]["type"] == "certify"
+    d = res.to_dict()  # floats may be inf or nan (proofs have no admissible scale): as written
+    assert json.loads(dumps_json(d))["analyses"][1]["type"] == "certify"
     page = res._repr_html_()
     assert page.startswith("<div>") and "<table" in page and "sweep" in page
     check_outputs(tmp_path / "out")

@@ -54,7 +54,7 @@ def assert_matches_per_point(res: ad.SweepResult, system_at) -> None:
             assert math.isnan(res.alpha[idx])
             continue
         for m in res.methods:
-            c = ad.certify(system, m)
+            c = ad.certify(system, m, proofs=False)  # a sweep's "best" is the best criterion
             assert res.verdict[m][idx] == c.verdict, (point, m)
             assert math.isclose(res.ratio[m][idx], c.ratio, rel_tol=1e-9), (point, m)
             assert res.certified[m][idx] == c.certified
