@@ -343,3 +343,22 @@ def test_sweep_with_the_proof_matches_pointwise_certify():
         if verdict == "certified":
             assert sa < 0
     assert (res.verdict["lyapunov"] == "certified").sum() >= 4
+
+
+def test_study_sweep_with_the_proof_method(tmp_path):
+    from asymdesign.study import run_study
+
+    study = tmp_path / "lyap.toml"
+    study.write_text('name = "lyap"\n[parameters]\ns = { min = 0, max = 2, num = 11 }\n'
+                     '[system]\nM = [[1, 0], [0, 2]]\n'
+                     'Kd = [["2/5", "1/10"], ["1/10", "3/10"]]\n'
+                     'Kp = [[3, "s - 1/2"], ["-s - 1/2", 2]]\n'
+                     '[[analysis]]\ntype = "sweep"\nname = "circ"\nmethod = "lyapunov"\n'
+                     'exact = true\n', encoding="utf-8")
+    res = run_study(study, tmp_path / "out", quiet=True)
+    report = (tmp_path / "out" / "report.md").read_text(encoding="utf-8")
+    assert "Lyapunov proof (lyapunov): certified at 8 of 11 grid points" in report
+    assert "0.99999" in report  # the proved fraction of the exact boundary
+    rows = (tmp_path / "out" / "circ.csv").read_text(encoding="utf-8").splitlines()
+    assert rows[0].split(",")[-2] == "verdict_lyapunov"
+    assert res.analyses[0].type == "sweep"

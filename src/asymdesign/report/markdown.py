@@ -126,8 +126,8 @@ def sweep_limits_summary(p: Any, r: Any, methods: Sequence[str], grid_b: Mapping
         share = int(np.count_nonzero(r.certified[m]))
         flips = ", ".join(f"({fmt(lo)}, {fmt(hi)})" for lo, hi in grid_b[m]) or "none"
         line = f"{method_label(m)}: certified at {share} of {r.size} grid points"
-        if limits is not None:
-            lim = limits.criteria[m]
+        lim = None if limits is None else limits.criteria.get(m)  # a proof has no bisected limit
+        if lim is not None:
             if lim.t is None:
                 line += f"; not certified at {p.name} = {fmt(p.min)}{u}"
             elif lim.reached_hi:
@@ -144,7 +144,7 @@ def sweep_limits_summary(p: Any, r: Any, methods: Sequence[str], grid_b: Mapping
             out.append(f"exact: {ex.direction} at {p.name} = {fmt(ex.t, 8)}{u} (Brent, bracket "
                        f"[{fmt(ex.bracket[0])}, {fmt(ex.bracket[1])}], xtol {ex.xtol:g})")
             fr = [f"{method_label(m)} {percent(limits.fraction(m))}" for m in methods
-                  if limits.fraction(m) is not None]
+                  if m in limits.criteria and limits.fraction(m) is not None]
             if fr:
                 out.append("certified share of the exactly stable range: " + ", ".join(fr))
         else:
@@ -244,7 +244,7 @@ def sweep_headline(params: Sequence[Any], r: Any, methods: Sequence[str],
         p = params[0]
         lim = data["limits"]
         parts = [f"{method_label(m)} {p.name} <= {fmt(lim['criteria'][m]['t'])}"
-                 for m in methods]
+                 for m in methods if m in lim["criteria"]]
         pr = lim.get("proved")
         if pr is not None and pr["proved_upto"] is not None:
             parts.append(f"proved {p.name} <= {fmt(pr['proved_upto'])}")

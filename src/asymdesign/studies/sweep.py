@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from typing import Any
 
+from ..criteria import METHODS
 from ..errors import ModelError
 from ..files.analyses import AnalysisContext, parse_sweep_analysis
 from ..report.markdown import (
@@ -73,6 +74,8 @@ def run_sweep(study: Any, a: Any, w: Writer, quiet: bool) -> AnalysisResult:
     files = [w.sweep_csv(f"{a.name}.csv", r)]
     charts: list[str] = []
     methods = [m for m in r.methods if m != "best"]
+    # the charts draw criteria (their ratios and margins); a proof method's sweep is tabled only
+    charted = [m for m in methods if m in METHODS]
     counts = {m: {v: int(np.count_nonzero(r.verdict[m] == v)) for v in np.unique(r.verdict[m])}
               for m in r.methods}
     fixed = point_label(study.parameters, o["fixed"]) if o["fixed"] else ""
@@ -92,10 +95,11 @@ def run_sweep(study: Any, a: Any, w: Writer, quiet: bool) -> AnalysisResult:
         if o["refine"] and p.min < p.max:
             limits = _refine(o["system"], p, o["xtol"], o.get("proof", "auto"))
         proved = None if limits is None else limits.proved
-        ax = chart(lambda: plot_sweep_margin(r, unit=p.unit, methods=methods, title=a.title,
-                                             proved=proved))
-        charts.append(w.chart(f"{a.name}_margin", ax)[0])
-        files += [charts[-1], charts[-1][:-4] + ".svg"]
+        if charted:
+            ax = chart(lambda: plot_sweep_margin(r, unit=p.unit, methods=charted,
+                                                 title=a.title, proved=proved))
+            charts.append(w.chart(f"{a.name}_margin", ax)[0])
+            files += [charts[-1], charts[-1][:-4] + ".svg"]
         grid_b = {m: r.boundary(m) for m in [*methods, *(["exact"] if stable is not None
                                                          else [])]}
         data["grid_boundaries"] = {m: [list(b) for b in v] for m, v in grid_b.items()}
@@ -105,16 +109,16 @@ def run_sweep(study: Any, a: Any, w: Writer, quiet: bool) -> AnalysisResult:
         summary += sweep_limits_summary(p, r, methods, grid_b, limits, stable)
     else:
         px, py = params
-        if stable is not None:
+        if charted and stable is not None:
             fig = chart(lambda: plot_sweep_stability_chart(r, units=(px.unit, py.unit),
-                                                           methods=methods, title=a.title))
-            stem = f"{a.name}_chart"
-        else:
-            fig = chart(lambda: plot_hierarchy(r, methods=methods, units=(px.unit, py.unit),
+                                                           methods=charted, title=a.title))
+            charts.append(w.chart(f"{a.name}_chart", fig)[0])
+            files += [charts[-1], charts[-1][:-4] + ".svg"]
+        elif charted:
+            fig = chart(lambda: plot_hierarchy(r, methods=charted, units=(px.unit, py.unit),
                                                title=a.title))
-            stem = f"{a.name}_hierarchy"
-        charts.append(w.chart(stem, fig)[0])
-        files += [charts[-1], charts[-1][:-4] + ".svg"]
+            charts.append(w.chart(f"{a.name}_hierarchy", fig)[0])
+            files += [charts[-1], charts[-1][:-4] + ".svg"]
         lines, along = sweep_two_parameter_summary(px, py, r, methods, stable)
         summary += lines
         data["along_first_parameter"] = along
