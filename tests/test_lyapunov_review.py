@@ -18,7 +18,7 @@ from hypothesis import strategies as st
 from asymdesign import System, certify
 from asymdesign.criteria import InputUncertainty
 from asymdesign.proofs import lyapunov_candidate, lyapunov_proof, prove_lyapunov, residual_matrix
-from asymdesign.proofs.lyapunov import _scaled, symmetrization_errors
+from asymdesign.proofs.lyapunov import diagonal_scaling, symmetrization_errors
 
 flint = pytest.importorskip("flint")
 
@@ -148,7 +148,7 @@ def test_unstable_1dof_not_certified_with_valid_rtol():
 def test_diagonal_system_with_large_entries_is_certified(s, n):
     """Finding 2 (robustness): ``M = Kd = s I``, ``Kp = s diag(1..n)`` was 'not certified' with
     the reason 'a diagonal entry of W is not positive (the system may be unstable)': the
-    subnormal underflow floors of ``E`` could not be scaled down exactly, and ``_scaled``
+    subnormal underflow floors of ``E`` could not be scaled down exactly, and ``diagonal_scaling``
     refused. Inexact scalings are now charged ``2^-1073`` per entry instead."""
     system = System(np.eye(n) * s, np.eye(n) * s, np.diag(np.arange(1.0, n + 1) * s))
     proof = lyapunov_proof(system)
@@ -157,17 +157,17 @@ def test_diagonal_system_with_large_entries_is_certified(s, n):
 
 
 def test_scaled_charges_underflow():
-    """``_scaled`` returns ``fl(D S D)`` and a bound on its error that holds exactly."""
+    """``diagonal_scaling`` returns ``fl(D S D)`` and a bound on its error that holds exactly."""
     S = np.array([[3.0, 5e-320, 1e-310], [5e-320, 1.0, -7e-309], [1e-310, -7e-309, 1e300]])
     k = np.array([-1, 0, -500])
-    out, err = _scaled(S, k)
+    out, err = diagonal_scaling(S, k)
     for i in range(3):
         for j in range(3):
             exact = Fr(float(S[i, j])) * Fr(2) ** int(k[i] + k[j])
             assert abs(exact - Fr(float(out[i, j]))) <= Fr(float(err[i, j]))
     assert err[0, 0] == 0.0 and err[1, 1] == 0.0  # exact entries are not charged
-    assert _scaled(np.array([[1e300]]), np.array([100])) is None  # overflow: no bound
-    assert _scaled(np.array([[np.nan]]), np.array([0])) is None
+    assert diagonal_scaling(np.array([[1e300]]), np.array([100])) is None  # overflow: no bound
+    assert diagonal_scaling(np.array([[np.nan]]), np.array([0])) is None
 
 
 def test_inexact_scaling_of_x_is_charged_not_trusted():

@@ -64,7 +64,10 @@ def exact_abscissa(system: ad.System) -> float:
 
 
 def check_sound(system: ad.System) -> dict[str, ad.Certificate]:
-    certs = {m: ad.certify(system, m) for m in (*ad.METHODS, "best")}
+    """Every criterion and their "best" (the proofs' own property tests are in
+    tests/test_lyapunov.py, tests/test_enclosure.py and their reviews)."""
+    certs = {m: ad.certify(system, m) for m in ad.METHODS}
+    certs["best"] = ad.certify(system, proofs=False)
     if any(c.certified for c in certs.values()):
         sa = exact_abscissa(system)
         for m, c in certs.items():
@@ -116,8 +119,8 @@ def test_both_verdicts_occur_in_the_property_sample():
     for _ in range(400):
         s = random_system(int(rng.integers(2**32)), int(rng.integers(2, 9)),
                           float(rng.uniform(0, 6)), float(rng.choice([0.5, 1.0, 3.0, 20.0])))
-        c = check_sound(s)["best"]
-        criterion = ad.certify(s, proofs=False)  # the strongest criterion alone
+        criterion = check_sound(s)["best"]  # the strongest criterion alone
+        c = ad.certify(s)  # with the proofs
         stable = ad.is_stable(s)
         certified += criterion.certified
         unstable += not stable

@@ -47,9 +47,8 @@ from ..rigorous import (
 from ..system import System, as_dense
 
 __all__ = ["LYAPUNOV", "LYAPUNOV_BEST_N", "LYAPUNOV_MAX_N", "LyapunovProof", "componentwise_errors",
-           "lyapunov_candidate",
-           "lyapunov_proof", "prove_lyapunov", "residual_matrix", "solve_lyapunov",
-           "symmetrization_errors"]
+           "diagonal_scaling", "lyapunov_candidate", "lyapunov_proof", "prove_lyapunov",
+           "residual_matrix", "solve_lyapunov", "symmetrization_errors"]
 
 #: Largest ``n`` that :func:`lyapunov_proof` accepts by default: the candidate solves a dense
 #: ``2n x 2n`` Lyapunov equation (Schur decomposition, about ``25 (2n)^3`` flops).
@@ -268,7 +267,7 @@ def _diagonal_exponents(S: np.ndarray) -> np.ndarray | None:
 _SCALING_ERROR = 2.0 ** -1073
 
 
-def _scaled(S: np.ndarray, k: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+def diagonal_scaling(S: np.ndarray, k: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
     """``fl(D S D)`` with ``D = diag(2^k)`` and a componentwise bound on its error, or ``None``
     when an entry is NaN or overflows.
 
@@ -339,7 +338,7 @@ def prove_lyapunov(M: np.ndarray, Kd: np.ndarray, Kp: np.ndarray, X: np.ndarray,
         return _failed("the candidate X has non-finite entries (the solver failed)", t0)
     X = 0.5 * (X + X.T)
     kx = _diagonal_exponents(X)
-    scaled_x = None if kx is None or not np.all(np.isfinite(X)) else _scaled(X, kx)
+    scaled_x = None if kx is None or not np.all(np.isfinite(X)) else diagonal_scaling(X, kx)
     if scaled_x is None:
         return _failed("X is not positive definite (a diagonal entry is not positive), or "
                        "its entries are out of float range", t0)
@@ -350,8 +349,8 @@ def prove_lyapunov(M: np.ndarray, Kd: np.ndarray, Kp: np.ndarray, X: np.ndarray,
     norm_x = frobenius_upper(np.abs(Xs))
     W, E_W = residual_matrix(M, Kd, Kp, X, E_Kd, E_Kp, E_M)
     kw = _diagonal_exponents(W)
-    scaled_w = None if kw is None else _scaled(W, kw)
-    scaled_e = None if kw is None else _scaled(E_W, kw)
+    scaled_w = None if kw is None else diagonal_scaling(W, kw)
+    scaled_e = None if kw is None else diagonal_scaling(E_W, kw)
     if scaled_w is None or scaled_e is None:
         return LyapunovProof(False, False, lam_x, 0.0, math.inf, -math.inf, math.inf, est_x,
                              math.nan, norm_x, "W is not positive definite: a diagonal entry "
