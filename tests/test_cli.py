@@ -260,6 +260,10 @@ def test_demo(capsys: pytest.CaptureFixture[str]) -> None:
     code, out, err = run(capsys, "demo")
     assert (code, err) == (0, "")
     assert "two_dof" in out and "grasp3" in out
+    proved = [line.split() for line in out.splitlines() if "lyapunov (proved)" in line]
+    assert len(proved) == 2  # the interval proof of both built-in families
+    for row in proved:  # proved fraction of the exact boundary: 0.99 or better, never above 1
+        assert 0.99 <= float(row[3]) <= 1.0, row
 
 
 # ------------------------------------------------------------------------------ real processes

@@ -21,6 +21,7 @@ import numpy as np
 
 from .criteria import METHODS, certify
 from .exact import spectral_abscissa, stability_boundary
+from .proofs.sets import AffineData, certify_interval
 from .system import System
 
 __all__ = ["EXAMPLES", "GRASP3_CONTACTS", "GRASP3_INERTIA", "GRASP3_MASS", "GRASP3_RADIUS",
@@ -152,7 +153,7 @@ def friction_chain(n_nodes: int, mu: float = 0.3, *, mass: float = 0.1,
 def run_demo(stream: TextIO) -> None:
     """Print, for each built-in example, the criterion limits beside the exact boundary."""
     w = stream.write
-    w("asymdesign demo: largest admissible asymmetry, criteria vs exact\n")
+    w("asymdesign demo: largest admissible asymmetry, criteria and proofs vs exact\n")
     for ex in EXAMPLES.values():
         res = stability_boundary(ex.family, ex.lo, ex.hi, n_grid=81, xtol=1e-9)
         w(f"\n== {ex.name}: {ex.description}\n")
@@ -176,7 +177,28 @@ def run_demo(stream: TextIO) -> None:
         else:
             w(f"   exact: no sign change of the spectral abscissa on the grid "
               f"({'stable' if ex_b.stable_at_lo else 'unstable'} throughout)\n")
+        _demo_interval_proof(w, ex, ex_b.t if ex_b.found else None)
     _demo_scale(w)
+
+
+def _demo_interval_proof(w, ex: Example, t_exact: float | None) -> None:
+    """The Lyapunov proof over the whole range (docs/theory.md, "Proofs over parameter sets")
+    of the affine family through ``family(lo)`` and ``family(lo + 1)``."""
+    import time
+
+    a, b = ex.family(ex.lo), ex.family(ex.lo + 1.0)
+    K0 = np.asarray(a.Kp)
+    data = AffineData(M=np.asarray(a.M), Kd=np.asarray(a.Kd), D=(np.zeros_like(K0),),
+                      K0=K0 - ex.lo * (np.asarray(b.Kp) - K0), K=(np.asarray(b.Kp) - K0,),
+                      names=("t",))
+    t0 = time.perf_counter()
+    proof = certify_interval(data, ex.lo, ex.hi)
+    dt = time.perf_counter() - t0
+    t = "none" if proof.proved_upto is None else f"{proof.proved_upto:.8g}"
+    frac = ("-" if proof.proved_upto is None or t_exact is None
+            else f"{(proof.proved_upto - ex.lo) / (t_exact - ex.lo):.7f}")
+    w(f"   {'lyapunov (proved)':<20}{t:>22}{frac:>20}   (every t in [{ex.lo:g}, {t}] proved: "
+      f"{proof.n_pieces} pieces, {dt:.1f} s)\n")
 
 
 def _demo_scale(w) -> None:
