@@ -60,7 +60,8 @@ def _spd(rng: np.random.Generator, n: int, cond: float, scale: float) -> np.ndar
     return 0.5 * (A + A.T)
 
 
-def _family(rng: np.random.Generator, n: int, log_cond: float, log_scale: float):
+def _family(rng: np.random.Generator, n: int, log_cond: float, log_scale: float,
+            crossing: bool = True):
     conds = 10.0 ** rng.uniform(0.0, log_cond, 3)
     scales = 10.0 ** rng.uniform(-log_scale, log_scale, 3)
     M, Kd, Ks = (_spd(rng, n, c, s) for c, s in zip(conds, scales, strict=True))
@@ -70,6 +71,8 @@ def _family(rng: np.random.Generator, n: int, log_cond: float, log_scale: float)
     def system(t: float) -> ad.System:
         return ad.System(M, Kd, Ks + t * S)
 
+    if not crossing:
+        return system, None
     if not ad.spectral_abscissa(system(0.0)) < 0:  # float trouble at the start: skip
         return system, None
     hi = 1.0
@@ -95,10 +98,8 @@ def speed(sizes: list[int], repeat: int) -> None:
     print(f"{'n':>6} {'lyapunov s':>11} {'eigvals s':>10} {'ratio':>7}  verdict")
     rng = np.random.default_rng(7)
     for n in sizes:
-        system = None
-        while system is None:
-            make, t_star = _family(rng, n, 1.0, 0.0)
-            system = None if t_star is None else make(0.5 * t_star)
+        make, _ = _family(rng, n, 1.0, 0.0, crossing=False)  # no Brent search at large n
+        system = make(0.05)  # a small circulatory part: stable unless the verdict says not
         cert = ad.certify(system, "lyapunov")
         t_lyap = _best_time(lambda s=system: ad.certify(s, "lyapunov"), repeat)
         t_eig = _best_time(lambda s=system: np.linalg.eigvals(s.to_state_space()), repeat)
