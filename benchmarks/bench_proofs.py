@@ -137,6 +137,9 @@ def soundness(count: int, seed: int) -> None:
              "near boundary": 0, "skipped (no crossing)": 0}
     t0 = time.perf_counter()
     for i in range(count):
+        if i and i % 250 == 0:  # running counts, so that an interrupted run still reports
+            print(f"  after {i} systems: " + ", ".join(f"{k} {v}" for k, v in stats.items()),
+                  flush=True)
         n = int(rng.integers(2, 7))
         log_cond = float(rng.choice([1.0, 6.0, 12.0]))
         make, t_star = _family(rng, n, log_cond, 6.0)
