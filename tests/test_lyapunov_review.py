@@ -35,23 +35,7 @@ def _fr(A):
 
 def _exact_W(M, Kd, Kp, X):
     """``-(B^T X A + A^T X B)`` in rational arithmetic from the floats."""
-    n = len(M)
-    Mf, Kdf, Kpf, Xf = _fr(M), _fr(Kd), _fr(Kp), _fr(X)
-    m = 2 * n
-    A = [[Fr(0)] * m for _ in range(m)]
-    B = [[Fr(0)] * m for _ in range(m)]
-    for i in range(n):
-        A[i][n + i] = Fr(1)
-        B[i][i] = Fr(1)
-        for j in range(n):
-            A[n + i][j] = -Kpf[i][j]
-            A[n + i][n + j] = -Kdf[i][j]
-            B[n + i][n + j] = Mf[i][j]
-    XB = [[sum((Xf[i][k] * B[k][j] for k in range(m)), Fr(0)) for j in range(m)]
-          for i in range(m)]
-    P = [[sum((A[k][i] * XB[k][j] for k in range(m)), Fr(0)) for j in range(m)]
-         for i in range(m)]
-    return [[-(P[i][j] + P[j][i]) for j in range(m)] for i in range(m)]
+    return _exact_W_rational(_fr(M), _fr(Kd), _fr(Kp), _fr(X))
 
 
 def _exact_pd(S) -> bool:
