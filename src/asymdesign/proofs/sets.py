@@ -469,8 +469,25 @@ def _check_options(max_pieces: int, time_budget: float | None, rtol: float) -> N
         raise ModelError(f"rtol must be finite and nonnegative (got {rtol})")
 
 
+class _PieceCounts:
+    """``n_pieces`` and ``n_failed`` of a result with ``pieces`` and ``failed``."""
+
+    pieces: tuple
+    failed: tuple
+
+    @property
+    def n_pieces(self) -> int:
+        """Number of proved pieces."""
+        return len(self.pieces)
+
+    @property
+    def n_failed(self) -> int:
+        """Number of pieces that failed at the smallest width."""
+        return len(self.failed)
+
+
 @dataclass(frozen=True)
-class IntervalProof:
+class IntervalProof(_PieceCounts):
     """The outcome of :func:`certify_interval`.
 
     Attributes
@@ -518,14 +535,6 @@ class IntervalProof:
     seconds: float
     reason: str
     stopped: str = ""
-
-    @property
-    def n_pieces(self) -> int:
-        return len(self.pieces)
-
-    @property
-    def n_failed(self) -> int:
-        return len(self.failed)
 
     def to_dict(self) -> dict[str, Any]:
         """Plain-Python fields (pieces as lists)."""
@@ -623,7 +632,7 @@ def certify_interval(family: Any, lo: float, hi: float, *, min_width: float | No
 
 
 @dataclass(frozen=True)
-class BoxProof:
+class BoxProof(_PieceCounts):
     """The outcome of :func:`certify_box`.
 
     Attributes
@@ -658,14 +667,6 @@ class BoxProof:
     seconds: float
     reason: str
     stopped: str = ""
-
-    @property
-    def n_pieces(self) -> int:
-        return len(self.pieces)
-
-    @property
-    def n_failed(self) -> int:
-        return len(self.failed)
 
     def to_dict(self) -> dict[str, Any]:
         """Plain-Python fields (boxes as nested lists)."""
