@@ -26,7 +26,7 @@ GRASP = EXAMPLES / "grasp3.toml"  # certified by damping_weighted only
 JSON_KEYS = {"n", "criteria", "proofs", "best", "exact", "method", "certified"}
 CERT_KEYS = {
     "method", "alpha", "beta", "gamma", "gamma_d", "margin", "ratio", "certified", "applicable",
-    "inconclusive", "admissible_scale", "tolerance", "reason", "proof", "refuted",
+    "inconclusive", "admissible_scale", "tolerance", "reason", "proof", "refuted", "delta",
 }
 
 

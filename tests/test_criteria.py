@@ -174,7 +174,7 @@ def test_certificate_is_frozen_and_serializable():
     d = c.to_dict()
     assert set(d) == {"method", "alpha", "beta", "gamma", "gamma_d", "margin", "ratio",
                       "certified", "applicable", "inconclusive", "admissible_scale",
-                      "tolerance", "reason", "proof", "refuted"}
+                      "tolerance", "reason", "proof", "refuted", "delta"}
     assert d["proof"] is None and d["refuted"] is False  # a criterion's certificate
     json.dumps(d)
     assert c.verdict == "certified"

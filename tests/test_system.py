@@ -100,7 +100,8 @@ def test_symmetrizes_within_tolerance():
         (M2, D2, np.array([[1.0, np.nan], [0.0, 1.0]]), "Kp contains NaN or infinite"),
         (np.array([[np.inf, 0.0], [0.0, 1.0]]), D2, K2, "M contains NaN or infinite"),
         (np.array([[1.0, 0.5], [0.0, 1.0]]), D2, K2, "M is not symmetric"),
-        (M2, np.array([[1.0, 0.0], [0.3, 1.0]]), K2, "Kd is not symmetric"),
+        (M2, np.array([[1.0, 3.0], [0.0, 1.0]]), K2,
+         "the symmetric part D of Kd is not positive semidefinite"),
         (M2, np.diag([1.0, -0.31]), K2,
          r"Kd is not positive semidefinite \(smallest eigenvalue -0.31"),
         (np.diag([0.0, 1.0]), D2, K2, "M is not positive definite"),
@@ -151,11 +152,15 @@ def test_large_sparse_positive_definiteness_check():
 
 
 def test_symmetry_is_judged_entrywise_against_the_diagonal():
-    """A stiff decoupled coordinate must not hide a skew (gyroscopic) part elsewhere."""
+    """A stiff decoupled coordinate must not hide a skew (gyroscopic) part elsewhere: it is
+    kept as the gyroscopic part G, not rounded away (and for M it is refused)."""
     Kd = [[1, -4.9e-5, 0], [4.9e-5, 1, 0], [0, 0, 1e6]]
-    with pytest.raises(ad.ModelError, match="Kd is not symmetric"):
-        ad.System(np.eye(3), Kd, np.eye(3))
+    s = ad.System(np.eye(3), Kd, np.eye(3))
+    assert s.gyroscopic and s.G[1, 0] == 4.9e-5 and not s.removed_skew
+    with pytest.raises(ad.ModelError, match="M is not symmetric"):
+        ad.System(Kd, np.eye(3), np.eye(3))
     ok = np.diag([1.0, 1.0, 1e6])
     ok[0, 1] = 0.5
     ok[1, 0] = 0.5 * (1 + 1e-14)
-    ad.System(np.eye(3), ok, np.eye(3))  # rounding-level asymmetry is accepted
+    s = ad.System(np.eye(3), ok, np.eye(3))  # rounding-level asymmetry is accepted
+    assert not s.gyroscopic and "Kd" in s.removed_skew

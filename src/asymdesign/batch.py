@@ -550,7 +550,7 @@ def _per_system(fig: dict[str, np.ndarray], entered: dict[str, np.ndarray], i: i
         if key == "damping_definite":
             if definite is not None:
                 definite[i] = value
-        else:
+        elif key in fig:  # delta: batch items have no gyroscopic part
             fig[key][i] = value
 
 

@@ -1,9 +1,12 @@
 """The validated second-order system ``M p'' + Kd p' + Kp p = 0`` (docs/theory.md, "The problem").
 
-``M`` (mass) must be symmetric positive definite, ``Kd`` (damping) symmetric positive
-semidefinite (:data:`SEMIDEFINITE_RTOL`; :attr:`System.damping_definite` tells whether it is
-definite); ``Kp`` (stiffness) is any real square matrix with symmetric part
-``Ks = (Kp + Kp^T)/2`` and skew part ``Ka = (Kp - Kp^T)/2``. Whitening by the Cholesky factor
+``M`` (mass) must be symmetric positive definite. ``Kd`` (damping) is any real square matrix
+whose symmetric part ``D = (Kd + Kd^T)/2`` is positive semidefinite (:data:`SEMIDEFINITE_RTOL`;
+:attr:`System.damping_definite` tells whether it is definite); its skew part
+``G = (Kd - Kd^T)/2`` is gyroscopic (docs/theory.md, "Gyroscopic systems"), and may also be given
+apart (``System(M, Kd, Kp, G=G)``). ``Kp`` (stiffness) is any real square matrix with symmetric
+part ``Ks = (Kp + Kp^T)/2`` and skew part ``Ka = (Kp - Kp^T)/2``. This is the general class
+``M p'' + (D + G) p' + (Ks + N) p = 0`` with ``N = Ka``. Whitening by the Cholesky factor
 ``M = L L^T`` maps ``X`` to ``X~ = L^{-1} X L^{-T}`` with two triangular solves; no inverse and
 no matrix square root is formed.
 """
@@ -82,14 +85,13 @@ def _max_abs(A: np.ndarray | sp.csr_matrix) -> float:
     return float(np.max(np.abs(A))) if A.size else 0.0
 
 
-def _symmetrize(name: str, A: np.ndarray | sp.csr_matrix, rtol: float):
-    """Check ``A`` symmetric entrywise, ``|A_ij - A_ji| <= rtol sqrt(|A_ii A_jj|)``, and return
-    ``(A + A^T)/2``.
+def _skew_ratio(A: np.ndarray | sp.csr_matrix) -> float:
+    """``max |A_ij - A_ji| / sqrt(|A_ii A_jj|)``: the relative size of the skew part of ``A``.
 
     The scale ``sqrt(|A_ii A_jj|)`` bounds ``|A_ij|`` for a positive definite matrix and is
     invariant under diagonal scaling, so a stiff, decoupled degree of freedom cannot hide a
-    large skew (gyroscopic) part of the other entries. (Non-positive diagonals fail the
-    definiteness check that follows; they are compared against ``max|A|``.)
+    large skew (gyroscopic) part of the other entries. (Non-positive diagonals, e.g. a damping
+    matrix with dampers at a few bearings only, are compared against ``max|A|``.)
     """
     diag = np.abs(A.diagonal()) if sp.issparse(A) else np.abs(np.diag(A))
     fallback = _max_abs(A) or 1.0
@@ -97,18 +99,55 @@ def _symmetrize(name: str, A: np.ndarray | sp.csr_matrix, rtol: float):
     skew = A - A.T
     if sp.issparse(A):
         scaled = sp.diags(1.0 / d) @ skew @ sp.diags(1.0 / d)
-        worst = float(abs(scaled).max()) if scaled.nnz else 0.0
-    else:
-        scaled = skew / np.outer(d, d)
-        worst = float(np.max(np.abs(scaled))) if scaled.size else 0.0
+        return float(abs(scaled).max()) if scaled.nnz else 0.0
+    scaled = skew / np.outer(d, d)
+    return float(np.max(np.abs(scaled))) if scaled.size else 0.0
+
+
+def _symmetrize(name: str, A: np.ndarray | sp.csr_matrix, rtol: float):
+    """Check ``A`` symmetric entrywise, ``|A_ij - A_ji| <= rtol sqrt(|A_ii A_jj|)``
+    (:func:`_skew_ratio`), and return ``(A + A^T)/2``."""
+    worst = _skew_ratio(A)
     if worst > rtol:
         raise ModelError(
             f"{name} is not symmetric (max |{name}_ij - {name}_ji| / sqrt(|{name}_ii {name}_jj|) "
             f"= {worst:.3g} > tolerance {rtol:.3g})"
         )
+    return _symmetric_part(A)
+
+
+def _symmetric_part(A: np.ndarray | sp.csr_matrix):
+    """``(A + A^T)/2`` (read-only when dense)."""
     if sp.issparse(A):
         return sp.csr_matrix(_half_sum(A, A.T))
     out = _half_sum(A, A.T)
+    out.setflags(write=False)
+    return out
+
+
+def _check_gyroscopic(G: np.ndarray | sp.csr_matrix, rtol: float) -> None:
+    """``G`` given apart must be skew-symmetric: ``|G_ij + G_ji| <= rtol max|G|``."""
+    scale = _max_abs(G)
+    if scale == 0.0:
+        return
+    sym = G + G.T
+    worst = (float(abs(sym).max()) if sym.nnz else 0.0) if sp.issparse(sym) else \
+        float(np.max(np.abs(sym)))
+    if worst > rtol * scale:
+        raise ModelError(f"G (the gyroscopic matrix) is not skew-symmetric (max |G_ij + G_ji| / "
+                         f"max |G| = {worst / scale:.3g} > tolerance {rtol:.3g}); a symmetric "
+                         "damping part belongs in Kd")
+
+
+def _add_gyroscopic(Kd: np.ndarray | sp.csr_matrix, G: np.ndarray | sp.csr_matrix):
+    """``fl(Kd + G)``, the damping matrix of the system (``ModelError`` when it overflows)."""
+    out = Kd + G
+    data = out.data if sp.issparse(out) else out
+    if not np.all(np.isfinite(data)):
+        raise ModelError("Kd + G overflows the float64 range")
+    if sp.issparse(out):
+        return sp.csr_matrix(out)
+    out = np.array(out, dtype=np.float64)
     out.setflags(write=False)
     return out
 
@@ -186,7 +225,8 @@ def semidefinite_tolerance(n: int, norm: float) -> float:
     return n * SEMIDEFINITE_RTOL * norm
 
 
-def _damping_definite(A: np.ndarray | sp.csr_matrix) -> tuple[bool, np.ndarray | None]:
+def _damping_definite(A: np.ndarray | sp.csr_matrix,
+                      label: str = "Kd") -> tuple[bool, np.ndarray | None]:
     """Whether the symmetric damping matrix ``A`` is positive definite (Cholesky, or the sparse
     pivot test above ``_SPARSE_DENSE_PD_LIMIT`` rows), ``False`` when it is only positive
     semidefinite (:data:`SEMIDEFINITE_RTOL`); ``ModelError`` naming ``Kd`` when it is neither.
@@ -213,11 +253,11 @@ def _damping_definite(A: np.ndarray | sp.csr_matrix) -> tuple[bool, np.ndarray |
         norm = float(np.max(np.abs(lam)))
         if float(lam[0]) >= -semidefinite_tolerance(n, norm):
             return False, None
-        raise ModelError(f"Kd is not positive semidefinite (smallest eigenvalue "
+        raise ModelError(f"{label} is not positive semidefinite (smallest eigenvalue "
                          f"{float(lam[0]):.3g}, below the tolerance "
                          f"-{semidefinite_tolerance(n, norm):.3g} of SEMIDEFINITE_RTOL)")
     try:
-        _check_sparse_pd("Kd", A)
+        _check_sparse_pd(label, A)
         return True, None
     except ModelError:
         pass
@@ -226,11 +266,11 @@ def _damping_definite(A: np.ndarray | sp.csr_matrix) -> tuple[bool, np.ndarray |
         return False, None  # Kd = 0: no damping at all
     tau = semidefinite_tolerance(n, norm)
     try:
-        _check_sparse_pd("Kd", sp.csr_matrix(A + tau * sp.eye(n, format="csr")))
+        _check_sparse_pd(label, sp.csr_matrix(A + tau * sp.eye(n, format="csr")))
     except ModelError as exc:
         detail = str(exc).partition("(")[2].rstrip(")") or "factorization failed"
-        raise ModelError(f"Kd is not positive semidefinite (Kd + {tau:.3g} I, shifted by the "
-                         f"tolerance of SEMIDEFINITE_RTOL, is not positive definite: "
+        raise ModelError(f"{label} is not positive semidefinite ({label} + {tau:.3g} I, shifted "
+                         f"by the tolerance of SEMIDEFINITE_RTOL, is not positive definite: "
                          f"{detail})") from None
     return False, None
 
@@ -240,14 +280,23 @@ class System:
 
     Parameters
     ----------
-    M, Kd : array_like or scipy.sparse matrix, shape (n, n)
-        Mass and damping matrices; must be symmetric (to relative tolerance ``symmetry_rtol``).
-        ``M`` must be positive definite (checked by Cholesky), ``Kd`` positive *semi*definite:
-        positive definite by Cholesky (:attr:`damping_definite`), or else with smallest
-        eigenvalue ``>= -n SEMIDEFINITE_RTOL ||Kd||_2`` (damping at a few bearings only, or
-        ``Kd = 0``). Both are stored exactly symmetrized.
+    M : array_like or scipy.sparse matrix, shape (n, n)
+        Mass matrix: symmetric (to relative tolerance ``symmetry_rtol``) and positive definite
+        (checked by Cholesky). Stored exactly symmetrized.
+    Kd : array_like or scipy.sparse matrix, shape (n, n)
+        Damping matrix, any real square matrix whose symmetric part ``D = (Kd + Kd^T)/2`` is
+        positive *semi*definite: positive definite by Cholesky (:attr:`damping_definite`), or
+        else with smallest eigenvalue ``>= -n SEMIDEFINITE_RTOL ||D||_2`` (damping at a few
+        bearings only, or none). Its skew part ``G = (Kd - Kd^T)/2`` is gyroscopic
+        (:attr:`G`). A skew part within the symmetry tolerance ``symmetry_rtol`` (entrywise,
+        relative to ``sqrt(|Kd_ii Kd_jj|)``) is taken as rounding instead: ``Kd`` is then stored
+        symmetrized and the certificates charge the removed part (:attr:`removed_skew`).
     Kp : array_like or scipy.sparse matrix, shape (n, n)
-        Stiffness matrix, any real square matrix.
+        Stiffness matrix, any real square matrix (``Ks`` need not be positive definite).
+    G : array_like or scipy.sparse matrix, shape (n, n), optional
+        A gyroscopic matrix given apart (skew-symmetric to ``symmetry_rtol`` relative to
+        ``max|G|``); the damping matrix of the system is then ``fl(Kd + G)``, and
+        :meth:`entered` returns that sum for ``"Kd"``.
     name : str, optional
         A label carried into reports.
     symmetry_rtol : float
@@ -256,15 +305,17 @@ class System:
     Raises
     ------
     ModelError
-        Naming the matrix and the reason: wrong shape, non-finite entries, non-symmetric ``M``
-        or ``Kd``, ``M`` not positive definite, ``Kd`` not positive semidefinite. An indefinite
-        ``Ks`` or a semidefinite ``Kd`` is *not* an error: the criteria then report
-        ``applicable = False`` (the exact references still decide).
+        Naming the matrix and the reason: wrong shape, non-finite entries, non-symmetric ``M``,
+        ``M`` not positive definite, the symmetric part of ``Kd`` not positive semidefinite,
+        ``G`` not skew-symmetric. An indefinite ``Ks`` or a semidefinite damping is *not* an
+        error: the criteria then report ``applicable = False`` (the exact references and the
+        proofs still decide).
 
     Notes
     -----
     Dense inputs become read-only float64 arrays, sparse inputs CSR matrices (``is_sparse``).
-    Derived quantities (``Ks``, ``Ka``, Cholesky factors) are computed once on first use.
+    Derived quantities (``Ks``, ``Ka``, ``D``, ``G``, Cholesky factors) are computed once on
+    first use.
     """
 
     __slots__ = ("_Kd", "_Kp", "_M", "_cache", "_n", "_sparse", "name")
@@ -275,10 +326,12 @@ class System:
         Kd: Any,
         Kp: Any,
         *,
+        G: Any = None,
         name: str | None = None,
         symmetry_rtol: float = SYMMETRY_RTOL,
     ) -> None:
-        mats = {key: _as_matrix(key, val) for key, val in (("M", M), ("Kd", Kd), ("Kp", Kp))}
+        given = (("M", M), ("Kd", Kd), ("Kp", Kp)) + ((("G", G),) if G is not None else ())
+        mats = {key: _as_matrix(key, val) for key, val in given}
         n = mats["M"].shape[0]
         if n == 0:
             raise ModelError("M is empty: a system needs at least one degree of freedom")
@@ -290,19 +343,25 @@ class System:
         sparse = any(sp.issparse(m) for m in mats.values())
         if sparse:
             mats = {k: (m if sp.issparse(m) else sp.csr_matrix(m)) for k, m in mats.items()}
+        if "G" in mats:
+            _check_gyroscopic(mats["G"], symmetry_rtol)
+            mats["Kd"] = _add_gyroscopic(mats["Kd"], mats.pop("G"))
         cache: dict[str, Any] = {}
-        for key in ("M", "Kd"):
-            entered = mats[key]
-            mats[key] = _symmetrize(key, entered, symmetry_rtol)
-            skew = _skew_part(entered)
-            if skew is not None:
-                cache[f"removed_skew_{key}"] = skew
-                cache[f"entered_{key}"] = entered
+        mats["M"] = self._store_symmetric(cache, "M", mats["M"], symmetry_rtol)
+        entered_kd = mats["Kd"]
+        if _skew_ratio(entered_kd) <= symmetry_rtol:
+            mats["Kd"] = self._store_symmetric(cache, "Kd", entered_kd, symmetry_rtol)
+            damping = mats["Kd"]
+        else:  # a gyroscopic part: Kd is kept as entered, D = (Kd + Kd^T)/2, G = (Kd - Kd^T)/2
+            damping = _symmetric_part(entered_kd)
+            cache["D"] = damping
+            cache["G"] = _skew_part(entered_kd)
         if sparse:
             _check_sparse_pd("M", mats["M"])
         else:
             cache["chol_M"] = _cholesky_lower("M", mats["M"])
-        definite, factor = _damping_definite(mats["Kd"])
+        label = "Kd" if "G" not in cache else "the symmetric part D of Kd"
+        definite, factor = _damping_definite(damping, label)
         cache["damping_definite"] = definite
         if factor is not None:
             cache["chol_Kd"] = factor
@@ -315,6 +374,17 @@ class System:
         set_(self, "_cache", cache)
         set_(self, "name", name)
 
+    @staticmethod
+    def _store_symmetric(cache: dict[str, Any], key: str, entered: Any, rtol: float) -> Any:
+        """``(A + A^T)/2`` of a matrix that must be symmetric to ``rtol``; its removed skew part
+        (if any) and the entered matrix are kept in ``cache``."""
+        stored = _symmetrize(key, entered, rtol)
+        skew = _skew_part(entered)
+        if skew is not None:
+            cache[f"removed_skew_{key}"] = skew
+            cache[f"entered_{key}"] = entered
+        return stored
+
     def __setattr__(self, key: str, value: Any) -> None:
         raise AttributeError("System is immutable; use System.replace(...) for a modified copy")
 
@@ -326,15 +396,39 @@ class System:
 
     @property
     def Kd(self):
-        """Damping matrix (symmetric positive semidefinite; see :attr:`damping_definite`)."""
+        """Damping matrix ``D + G`` (any real matrix; symmetrized on input when its skew part is
+        within the symmetry tolerance, see :attr:`removed_skew`)."""
         return self._Kd
 
     @property
-    def damping_definite(self) -> bool:
-        """True when ``Kd`` is positive definite (its Cholesky factorization succeeded, or the
-        sparse pivot test above 2000 rows), False when it is only positive semidefinite.
+    def D(self):
+        """Symmetric part of the damping, ``(Kd + Kd^T)/2`` (positive semidefinite; see
+        :attr:`damping_definite`). ``Kd`` itself when there is no gyroscopic part."""
+        return self._cache.get("D", self._Kd)
 
-        A semidefinite ``Kd`` (``beta = lambda_min(Kd, M) = 0``: damping at a few bearings, or
+    @property
+    def G(self):
+        """Gyroscopic (skew) part of the damping, ``(Kd - Kd^T)/2``: a zero matrix (dense, or
+        an empty sparse matrix) when there is none (:attr:`gyroscopic`)."""
+        if "G" in self._cache:
+            return self._cache["G"]
+        return self._cached("G_zero", lambda: (sp.csr_matrix((self._n, self._n))
+                                                if self._sparse else _readonly(
+                                                    np.zeros((self._n, self._n)))))
+
+    @property
+    def gyroscopic(self) -> bool:
+        """True when the damping has a skew (gyroscopic) part ``G != 0`` beyond the symmetry
+        tolerance (docs/theory.md, "Gyroscopic systems")."""
+        return "G" in self._cache
+
+    @property
+    def damping_definite(self) -> bool:
+        """True when the symmetric damping ``D`` is positive definite (its Cholesky
+        factorization succeeded, or the sparse pivot test above 2000 rows), False when it is
+        only positive semidefinite.
+
+        A semidefinite ``D`` (``beta = lambda_min(D, M) = 0``: damping at a few bearings, or
         none) has no Cholesky factor: :attr:`chol_Kd` and :meth:`whiten_by_damping` raise
         ``ModelError``, and every certificate criterion is "not applicable" (docs/theory.md,
         "The problem"); :func:`asymdesign.spectral_abscissa` and the proofs decide stability.
@@ -398,21 +492,22 @@ class System:
 
     @property
     def chol_Kd(self) -> np.ndarray:
-        """Lower Cholesky factor ``R`` of ``Kd = R R^T`` (dense).
+        """Lower Cholesky factor ``R`` of the symmetric damping ``D = R R^T`` (dense; ``D`` is
+        ``Kd`` when there is no gyroscopic part).
 
-        ``ModelError`` when ``Kd`` is only positive semidefinite (:attr:`damping_definite`).
+        ``ModelError`` when ``D`` is only positive semidefinite (:attr:`damping_definite`).
         """
         if not self._cache["damping_definite"]:
             raise ModelError("Kd is only positive semidefinite: it has no Cholesky factor "
                              "(System.damping_definite is False)")
-        return self._cached("chol_Kd", lambda: _cholesky_lower("Kd", as_dense(self._Kd)))
+        return self._cached("chol_Kd", lambda: _cholesky_lower("Kd", as_dense(self.D)))
 
     def whiten(self, X: Any) -> np.ndarray:
         """Mass-whitened matrix ``L^{-1} X L^{-T}`` with ``M = L L^T`` (two triangular solves)."""
         return congruence_solve(self.chol_M, as_dense(X))
 
     def whiten_by_damping(self, X: Any) -> np.ndarray:
-        """Damping-whitened matrix ``R^{-1} X R^{-T}`` with ``Kd = R R^T``.
+        """Damping-whitened matrix ``R^{-1} X R^{-T}`` with ``D = R R^T`` (:attr:`chol_Kd`).
 
         ``ModelError`` when ``Kd`` is only positive semidefinite (:attr:`damping_definite`).
         """
@@ -446,7 +541,12 @@ class System:
         # move stiffness between the symmetric and the skew part.
         Ks, Ka = congr(self.Ks), congr(self.Ka)
         Kp = 0.5 * (Ks + Ks.T) + 0.5 * (Ka - Ka.T)
-        return System(congr(self.entered("M")), congr(self.entered("Kd")), Kp, name=self.name)
+        if self.gyroscopic:  # the same for the damping's symmetric and gyroscopic parts
+            D, G = congr(self.D), congr(self.G)
+            Kd = 0.5 * (D + D.T) + 0.5 * (G - G.T)
+        else:
+            Kd = congr(self.entered("Kd"))
+        return System(congr(self.entered("M")), Kd, Kp, name=self.name)
 
     def shifted(self, sigma: float) -> System:
         """The system for ``lambda = mu - sigma``.
@@ -454,8 +554,9 @@ class System:
         Matrices ``M``, ``Kd - 2 sigma M``, ``Kp - sigma Kd + sigma^2 M``.
 
         Its eigenvalues are those of ``self`` shifted right by ``sigma``
-        (docs/theory.md, "Decay rate"); raises ``ModelError`` when ``Kd - 2 sigma M`` is not
-        positive semidefinite.
+        (docs/theory.md, "Decay rate"); raises ``ModelError`` when the symmetric part of
+        ``Kd - 2 sigma M`` is not positive semidefinite. A gyroscopic ``G`` moves
+        ``-sigma G`` into the skew part of the stiffness.
         """
         s = float(sigma)
         M, Kd = self.entered("M"), self.entered("Kd")
@@ -585,10 +686,9 @@ class System:
         ModelError
             When ``A`` is not square of even size, when the top blocks are not ``0`` and ``I``
             (the message names the block and the worst entry), when ``M`` has the wrong shape or
-            is not SPD, or when ``Kd = -M Y`` is not symmetric positive semidefinite: a
-            first-order model whose velocity block is not ``-M^{-1} Kd`` with ``Kd`` symmetric
-            positive semidefinite (gyroscopic terms, negative damping, or the wrong ``M``) does
-            not fit ``M p'' + Kd p' + Kp p = 0``.
+            is not SPD, or when the symmetric part of ``Kd = -M Y`` is not positive
+            semidefinite (negative damping, or the wrong ``M``). A skew part of ``-M Y`` is a
+            gyroscopic term (:attr:`G`).
         """
         if not (math.isfinite(rtol) and rtol >= 0.0):
             raise ModelError(f"rtol must be finite and >= 0 (got {rtol})")
@@ -632,10 +732,8 @@ class System:
             hint = ("" if M is not None else " If A came from a system with a non-identity "
                     "mass matrix, pass it as M.")
             raise ModelError(
-                f"Kd = -M Y (from the velocity block Y = A[n:, n:]) must be symmetric positive "
-                f"semidefinite, but {exc}. A first-order model whose velocity block is not "
-                f"-M^{{-1}} Kd with Kd symmetric positive semidefinite does not fit "
-                f"M p'' + Kd p' + Kp p = 0.{hint}") from None
+                f"Kd = -M Y (from the velocity block Y = A[n:, n:]) must have a positive "
+                f"semidefinite symmetric part, but {exc}.{hint}") from None
 
     # ------------------------------------------------------------------ reporting
     def to_dict(self) -> dict[str, Any]:
@@ -647,16 +745,18 @@ class System:
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> System:
-        """Build a System from a mapping with keys ``M``, ``Kd``, ``Kp`` (and optional ``name``)."""
+        """Build a System from a mapping with keys ``M``, ``Kd``, ``Kp`` (and optional ``G``,
+        summed into the damping, and ``name``)."""
         missing = [k for k in ("M", "Kd", "Kp") if k not in data]
         if missing:
             raise ModelError(f"missing key(s) {', '.join(missing)}: a system needs M, Kd and Kp")
-        return cls(data["M"], data["Kd"], data["Kp"], name=data.get("name"))
+        return cls(data["M"], data["Kd"], data["Kp"], G=data.get("G"), name=data.get("name"))
 
     def __repr__(self) -> str:
         kind = "sparse" if self._sparse else "dense"
         label = f" {self.name!r}" if self.name else ""
-        return f"<System{label} n={self._n} {kind}>"
+        gyro = " gyroscopic" if self.gyroscopic else ""
+        return f"<System{label} n={self._n} {kind}{gyro}>"
 
 
 def _solve_lower(L: np.ndarray, B: np.ndarray) -> np.ndarray:

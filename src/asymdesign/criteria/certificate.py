@@ -91,6 +91,11 @@ class Certificate:
     refuted : bool
         True when a proof method proved the system *unstable* (e.g. an eigenvalue enclosure in
         ``Re > 0``); always False for criteria, which only ever fail to certify.
+    delta : float
+        The mass-whitened norm of the gyroscopic part ``G`` of the damping (0 without one).
+        With ``G != 0``, ``beta`` and ``gamma_d`` are those of the symmetric damping ``D``, and
+        ``ratio`` and ``margin`` are evaluated with ``alpha - delta min(gamma / beta,
+        gamma_d)`` in place of ``alpha`` (docs/theory.md, "Gyroscopic systems").
     """
 
     method: str
@@ -108,6 +113,7 @@ class Certificate:
     reason: str
     proof: Any = None
     refuted: bool = False
+    delta: float = 0.0
 
     def to_dict(self) -> dict[str, Any]:
         """Plain-Python fields (floats may be ``inf``; see ``asymdesign.files.dumps_json``);
@@ -145,7 +151,8 @@ def certificate_from_invariants(inv: Invariants, method: str | Criterion,
     """
     criterion = method if isinstance(method, Criterion) else get(method)
     method = criterion.name
-    figures = {"alpha": inv.alpha, "beta": inv.beta, "gamma": inv.gamma, "gamma_d": inv.gamma_d}
+    figures = {"alpha": inv.alpha, "beta": inv.beta, "gamma": inv.gamma, "gamma_d": inv.gamma_d,
+               "delta": inv.delta}
     if not inv.damping_definite:  # every criterion needs Kd > 0 (as the batch says)
         return Certificate(method, **figures, margin=-math.inf, ratio=math.inf, certified=False,
                            applicable=False, inconclusive=False, admissible_scale=0.0,
@@ -159,7 +166,8 @@ def certificate_from_invariants(inv: Invariants, method: str | Criterion,
                            applicable=False, inconclusive=zero,
                            admissible_scale=0.0, tolerance=rtol, reason=reason)
     args = (np.float64(x) for x in (inv.alpha, inv.err_alpha, inv.beta, inv.err_beta, inv.gamma,
-                                    inv.err_gamma, inv.gamma_d, inv.err_gamma_d))
+                                    inv.err_gamma, inv.gamma_d, inv.err_gamma_d, inv.delta,
+                                    inv.err_delta))
     with np.errstate(all="ignore"):
         ratio, lo, hi, margin = criterion_interval(criterion, *args)
         v = decide(np.float64(inv.alpha), inv.err_alpha, ratio, lo, hi, margin, rtol)
@@ -223,8 +231,9 @@ def certificate_from_proof(system: System, method: str | ProofMethod, rtol: floa
         except (ModelError, ArithmeticError, np.linalg.LinAlgError):
             inv = None
     nan = math.nan
-    figures = ({"alpha": inv.alpha, "beta": inv.beta, "gamma": inv.gamma, "gamma_d": inv.gamma_d}
-               if inv is not None else dict.fromkeys(("alpha", "beta", "gamma", "gamma_d"), nan))
+    figures = ({"alpha": inv.alpha, "beta": inv.beta, "gamma": inv.gamma, "gamma_d": inv.gamma_d,
+                "delta": inv.delta} if inv is not None
+               else dict.fromkeys(("alpha", "beta", "gamma", "gamma_d", "delta"), nan))
     return Certificate(proof.name, **figures, margin=float(outcome.margin),
                        ratio=float(outcome.ratio), certified=bool(outcome.certified),
                        applicable=True, inconclusive=bool(outcome.inconclusive),

@@ -51,7 +51,9 @@ from .rounding import (
     SAFETY,
     TINY,
     balance_figures,
+    balanced_pair,
     charge_input_error,
+    figure_error,
     figure_errors,
 )
 
@@ -101,6 +103,14 @@ class Invariants:
         ``beta = 0`` (``err_beta`` bounds the distance to the computed ``lambda_min(Kd, M)``
         on the dense path, ``inf`` on the sparse path), ``gamma_d = inf`` with
         ``err_gamma_d = inf`` (``Kd^{-1}`` does not exist), and no criterion is applicable.
+    delta, err_delta : float
+        ``delta = ||L^{-1} G L^{-T}||_2``, the mass-whitened norm of the gyroscopic part
+        ``G = (Kd - Kd^T)/2`` of the damping (units 1/s, like ``beta``), and its error; both 0
+        without one. With a gyroscopic part ``Kd``, ``beta`` and ``gamma_d`` above are those of
+        the symmetric damping ``D = (Kd + Kd^T)/2``, and every criterion is evaluated with
+        ``alpha`` replaced by ``alpha - delta min(gamma / beta, gamma_d)``
+        (:func:`~asymdesign.criteria.rounding.gyroscopic_alpha`; docs/theory.md,
+        "Gyroscopic systems").
     """
 
     alpha: float
@@ -112,6 +122,8 @@ class Invariants:
     err_gamma: float
     err_gamma_d: float
     damping_definite: bool = True
+    delta: float = 0.0
+    err_delta: float = 0.0
 
     def to_dict(self) -> dict[str, float | bool]:
         return asdict(self)
@@ -229,7 +241,8 @@ def invariants(system: System, input_error: InputUncertainty | None = None, *,
 @dataclass(frozen=True)
 class _Scaled:
     """A system after exact equilibration (:mod:`asymdesign.scaling`): ``D M D``,
-    ``2^s D Kd D``, ``4^s D Kp D`` with ``D = diag(2^k)``; skew parts removed from ``M`` and
+    ``2^s D Kd D``, ``4^s D Kp D`` with ``D = diag(2^k)`` (``Kd`` the symmetric damping, ``G``
+    its gyroscopic part scaled alike, zero when none); skew parts removed from ``M`` and
     ``Kd`` on input, scaled alike (zero when none)."""
 
     M: np.ndarray
@@ -240,14 +253,18 @@ class _Scaled:
     k: np.ndarray
     k_max: int
     s: int
+    G: np.ndarray
 
 
 def _equilibrate(system: System) -> _Scaled:
     M, Kd, Kp = (np.asarray(X, dtype=np.float64)[None] for X in (system.M, system.Kd, system.Kp))
-    k, s = equilibration_exponents(M, Kd, Kp)
-    Ms, Kds, Kps = (X[0] for X in apply_exponents(M, Kd, Kp, k, s))
-    skew = system.removed_skew
+    k, s = equilibration_exponents(M, Kd, Kp)  # the whole damping D + G sets the time scale
+    D = np.asarray(system.D, dtype=np.float64)[None]
+    Ms, Kds, Kps = (X[0] for X in apply_exponents(M, D, Kp, k, s))
     zero = np.zeros_like(Ms)
+    Gs = (apply_exponents(zero[None], np.asarray(system.G, dtype=np.float64)[None], zero[None],
+                          k, s)[1][0] if system.gyroscopic else zero)
+    skew = system.removed_skew
     if skew:
         Ma, Kda, _ = apply_exponents(np.asarray(as_dense(skew.get("M", zero)))[None],
                                      np.asarray(as_dense(skew.get("Kd", zero)))[None],
@@ -255,7 +272,7 @@ def _equilibrate(system: System) -> _Scaled:
         Ma, Kda = Ma[0], Kda[0]
     else:
         Ma = Kda = zero
-    return _Scaled(Ms, Kds, Kps, Ma, Kda, k[0], int(k.max()), int(s[0]))
+    return _Scaled(Ms, Kds, Kps, Ma, Kda, k[0], int(k.max()), int(s[0]), Gs)
 
 
 def _input_error_scaled(e: InputUncertainty, k_max: int, s: int) -> InputUncertainty:
@@ -295,7 +312,7 @@ def _charge_removed_skew(inv: Invariants, sc: _Scaled, L: np.ndarray, whitened: 
     kd_w = whitened["Kd"] + kda_w
     moved_p = ma_w * (whitened["Ks"] + whitened["Ka"])
     ma, kda = one_norm(sc.M_skew), one_norm(sc.Kd_skew)
-    kd_norm = one_norm(sc.Kd) + kda
+    kd_norm = one_norm(sc.Kd) + one_norm(sc.G) + kda
     kp_norm = math.sqrt(one_norm(sc.Kp) * one_norm(sc.Kp.T))
     with np.errstate(all="ignore"):
         da = inv.err_alpha + moved_p
@@ -312,7 +329,7 @@ def _charge_removed_skew(inv: Invariants, sc: _Scaled, L: np.ndarray, whitened: 
     inflate = 1.0 + 16.0 * EPS
     da, db, dg, dgd = (float(x) * inflate if math.isfinite(x) else math.inf
                        for x in (da, db, dg, dgd))
-    return Invariants(inv.alpha, inv.beta, inv.gamma, inv.gamma_d, da, db, dg, dgd)
+    return replace(inv, err_alpha=da, err_beta=db, err_gamma=dg, err_gamma_d=dgd)
 
 
 def _dense_invariants(system: System, e: InputUncertainty) -> Invariants:
@@ -347,13 +364,47 @@ def _dense_invariants(system: System, e: InputUncertainty) -> Invariants:
                         fro(Ka_r) if definite else math.inf)
     err_alpha, err_beta, err_gamma, err_gamma_d = (
         float(fig[k]) for k in ("err_alpha", "err_beta", "err_gamma", "err_gamma_d"))
+    delta, err_delta, fro_g = 0.0, 0.0, 0.0
+    e_scaled = _input_error_scaled(e, sc.k_max, sc.s)
+    if system.gyroscopic:
+        delta, err_delta, fro_g = _gyroscopic_figure(sc, L, m_inv, m_norm, cond_m)
+        # D = fl((Kd + Kd^T)/2) errs by at most u (1 + u) |D| entrywise (scaled exactly), a
+        # symmetric damping error of 2-norm at most u (1 + u) || |D| ||_2 <= u (1 + u) ||D||_1
+        e_scaled = e_scaled + InputUncertainty(Kd=_FORMATION * one_norm(sc.Kd) * (1 + 4 * EPS))
     scaled = _charge_input_error(
-        Invariants(alpha, beta, gamma, gamma_d, err_alpha, err_beta, err_gamma, err_gamma_d),
-        _input_error_scaled(e, sc.k_max, sc.s), m_inv, d_inv)
-    whitened = {"Ks": float(fro(Ks_w)), "Ka": float(fro(Ka_w)), "Kd": float(fro(Kd_w))}
+        Invariants(alpha, beta, gamma, gamma_d, err_alpha, err_beta, err_gamma, err_gamma_d,
+                   delta=delta, err_delta=err_delta), e_scaled, m_inv, d_inv)
+    whitened = {"Ks": float(fro(Ks_w)), "Ka": float(fro(Ka_w)), "Kd": float(fro(Kd_w)) + fro_g}
     scaled = _charge_removed_skew(scaled, sc, L, whitened, m_inv, d_inv, cond_m)
     out = unscale_invariants(scaled, sc.s)
     return out if definite else semidefinite_damping(out)
+
+
+#: Relative error bound of ``fl((A +- A^T)/2)`` entrywise: ``u (1 + u)`` with ``u = 2^-53``,
+#: rounded up (the halving is exact above the subnormal range; below it the figure errors'
+#: underflow floor covers it).
+_FORMATION = 2.0 ** -53 * (1.0 + 2.0 ** -50)
+
+
+def _gyroscopic_figure(sc: _Scaled, L: np.ndarray, m_inv: float, m_norm: float,
+                       cond_m: float) -> tuple[float, float, float]:
+    """``delta = ||L^{-1} G L^{-T}||_2`` of the scaled gyroscopic part, its error and the
+    Frobenius norm of the whitened ``G``.
+
+    The error is the whitening bound of :func:`~asymdesign.criteria.rounding.figure_error`
+    (as for ``gamma``) plus the formation error of ``G = fl((Kd - Kd^T)/2)``, at most
+    ``u (1 + u) ||G||_1`` in norm, whitened by ``||M^{-1}||_2 <= m_inv`` (Weyl).
+    """
+    n = sc.M.shape[0]
+    G_w = congruence_solve(L, sc.G)
+    delta = float(skew_norm(G_w))
+    g_norm = one_norm(sc.G)
+    fro_g = float(frobenius_norm(G_w))
+    err = float(figure_error(n, cond_m, g_norm, m_norm, delta, fro_g, m_inv))
+    err = (err + _FORMATION * g_norm * m_inv) * (1.0 + 4.0 * EPS)
+    if not (math.isfinite(delta) and math.isfinite(err)):
+        raise ValueError(f"non-finite gyroscopic figure delta={delta} (error {err})")
+    return delta, err, fro_g
 
 
 def semidefinite_damping(inv: Invariants) -> Invariants:
@@ -402,26 +453,31 @@ def _charge_input_error(inv: Invariants, e: InputUncertainty, m_inv: float,
     da, db, dg, dgd = (float(x) for x in charge_input_error(
         inv.alpha, inv.beta, inv.gamma, inv.gamma_d, inv.err_alpha, inv.err_beta, inv.err_gamma,
         inv.err_gamma_d, e.Ks, e.Kd, e.Ka, e.G, m_inv, d_inv))
-    return Invariants(inv.alpha, inv.beta, inv.gamma, inv.gamma_d, da, db, dg, dgd)
+    return replace(inv, err_alpha=da, err_beta=db, err_gamma=dg, err_gamma_d=dgd)
 
 
 def unscale_invariants(inv: Invariants, s: int) -> Invariants:
     """Figures of a system time-scaled by ``2^s`` (``2^s Kd``, ``4^s Kp``) in the original units.
 
-    ``alpha``, ``gamma`` scale by ``4^s``, ``beta``, ``gamma_d`` by ``2^s`` (exact ``ldexp``).
+    ``alpha``, ``gamma`` scale by ``4^s``, ``beta``, ``gamma_d``, ``delta`` by ``2^s`` (exact
+    ``ldexp``).
     A result below the normal range is rounded by up to ``2^-1075``, so each error grows by
     ``2^-1074``; a figure beyond the float range raises ``ValueError``.
     """
     out = []
     for value, err, power in ((inv.alpha, inv.err_alpha, 2), (inv.beta, inv.err_beta, 1),
-                              (inv.gamma, inv.err_gamma, 2), (inv.gamma_d, inv.err_gamma_d, 1)):
+                              (inv.gamma, inv.err_gamma, 2), (inv.gamma_d, inv.err_gamma_d, 1),
+                              (inv.delta, inv.err_delta, 1)):
         v, d = (float(x) for x in unscale(value, err, power, s))
         if math.isfinite(value) and not math.isfinite(v):
             raise ValueError(f"a figure is beyond the float64 range in the system's units "
                              f"({value!r} * 2^{-power * s})")
         out.append((v, d))
-    (a, da), (b, db), (g, dg), (gd, dgd) = out
-    return Invariants(a, b, g, gd, da, db, dg, dgd)
+    (a, da), (b, db), (g, dg), (gd, dgd), (dl, ddl) = out
+    if inv.delta == 0.0 and inv.err_delta == 0.0:
+        dl, ddl = 0.0, 0.0  # no gyroscopic part: exactly none in any units
+    return replace(inv, alpha=a, beta=b, gamma=g, gamma_d=gd, err_alpha=da, err_beta=db,
+                   err_gamma=dg, err_gamma_d=dgd, delta=dl, err_delta=ddl)
 
 
 def _sparse_invariants(system: System, input_error: InputUncertainty | None) -> Invariants:
@@ -433,9 +489,13 @@ def _sparse_invariants(system: System, input_error: InputUncertainty | None) -> 
     definite = system.damping_definite
     unproved = _UNPROVED if definite else semidefinite_damping(_UNPROVED)
     M, Kd, Kp = csr(system.M), csr(system.Kd), csr(system.Kp)
-    k, s = sparse_exponents(M, Kd, Kp)
-    Ms, Kds, Kps = scale_sparse(M, k, 0), scale_sparse(Kd, k, s), scale_sparse(Kp, k, 2 * s)
-    if any(X.nnz and float(abs(X).data.min()) < _SPARSE_SAFE_MIN for X in (Ms, Kds, Kps)):
+    k, s = sparse_exponents(M, Kd, Kp)  # the whole damping D + G sets the time scale
+    Ms, Kds, Kps = scale_sparse(M, k, 0), scale_sparse(csr(system.D), k, s), \
+        scale_sparse(Kp, k, 2 * s)
+    gyro = system.gyroscopic
+    Gs = scale_sparse(csr(system.G), k, s) if gyro else None
+    if any(X.nnz and float(abs(X).data.min()) < _SPARSE_SAFE_MIN
+           for X in (Ms, Kds, Kps, *((Gs,) if gyro else ()))):
         # an entry below the range of the sparse rounding bound even after equilibration
         # (forming Ks and Ka would round it absolutely): nothing is proved
         return unproved
@@ -444,12 +504,16 @@ def _sparse_invariants(system: System, input_error: InputUncertainty | None) -> 
     skew = system.removed_skew
     k_max = int(k.max())
     m_inv = math.inf
-    if skew or e.G > 0.0:
+    if skew or e.G > 0.0 or gyro:
         tau = lambda_min_lower(Ms)
         m_inv = 1.0 / tau if tau > 0 else math.inf
-    e_scaled = _sparse_input_error(e, skew, k, k_max, s, Ms, Kds, Kps, m_inv)
+    g_norm = one_norm_sparse(Gs) if gyro else 0.0
+    e_scaled = _sparse_input_error(e, skew, k, k_max, s, Ms, Kds, Kps, m_inv, g_norm)
     if e_scaled is None:
         return unproved
+    if gyro:  # the formation error of D = fl((Kd + Kd^T)/2), as on the dense path
+        e_scaled = e_scaled + InputUncertainty(
+            Kd=_FORMATION * one_norm_sparse(Kds) * (1 + 4 * EPS))
     try:
         f = sparse_figures(Ms, Kds, Ks, Ka, input_error=e_scaled, damping_definite=definite)
     except (RuntimeError, ArithmeticError) as exc:
@@ -457,6 +521,8 @@ def _sparse_invariants(system: System, input_error: InputUncertainty | None) -> 
     except (ValueError, la.LinAlgError):  # an estimator failed on extreme entries: unproved
         return unproved
     inv = _sparse_intervals(f, Ks, m_inv)
+    if gyro:
+        inv = _sparse_gyroscopic(inv, g_norm, m_inv)
     if e_scaled.G > 0.0:
         inv = _charge_input_error(inv, InputUncertainty(G=e_scaled.G), m_inv, 0.0)
     try:
@@ -466,13 +532,25 @@ def _sparse_invariants(system: System, input_error: InputUncertainty | None) -> 
     return out if definite else semidefinite_damping(out)
 
 
+def _sparse_gyroscopic(inv: Invariants, g_norm: float, m_inv: float) -> Invariants:
+    """``delta`` on the sparse path: the interval ``[0, ||G||_1 ||M^{-1}||_2]``
+    (``||L^{-1} G L^{-T}||_2 <= ||G||_2 ||M^{-1}||_2`` and ``||G||_2 <= ||G||_1`` for a skew
+    ``G``, which with the formation error of ``G = fl((Kd - Kd^T)/2)`` gives the factor
+    ``1 + u (1 + u)``), reported as its midpoint and half-width."""
+    bound = g_norm * m_inv * (1.0 + _FORMATION) * (1.0 + 4.0 * EPS)
+    if not math.isfinite(bound):
+        return replace(inv, delta=0.0, err_delta=math.inf)
+    half = bound * 0.5
+    return replace(inv, delta=half, err_delta=half * (1.0 + 2.0 * EPS))
+
+
 _SPARSE_SAFE_MIN = 2.0 ** -960  # asymdesign.sparse refuses entries below this in its proofs
 _UNPROVED = Invariants(0.0, 0.0, 0.0, 0.0, math.inf, math.inf, math.inf, math.inf)
 
 
 def _sparse_input_error(e: InputUncertainty, skew: dict[str, Any], k: np.ndarray, k_max: int,
                         s: int, Ms: sp.csr_matrix, Kds: sp.csr_matrix, Kps: sp.csr_matrix,
-                        m_inv: float) -> InputUncertainty | None:
+                        m_inv: float, g_norm: float = 0.0) -> InputUncertainty | None:
     """:func:`_input_error_scaled` for the sparse path (``None`` when the charge is infinite)."""
     out = _input_error_scaled(e, k_max, s)
     if not skew:
@@ -481,7 +559,7 @@ def _sparse_input_error(e: InputUncertainty, skew: dict[str, Any], k: np.ndarray
     ma = one_norm_sparse(scale_sparse(skew["M"], k, 0)) if "M" in skew else 0.0
     kda = one_norm_sparse(scale_sparse(skew["Kd"], k, s)) if "Kd" in skew else 0.0
     inflate = 1.0 + 16.0 * EPS
-    kd_norm = one_norm_sparse(Kds) + kda
+    kd_norm = one_norm_sparse(Kds) + g_norm + kda
     kp_norm = math.sqrt(one_norm_sparse(Kps) * one_norm_sparse(Kps.T))
     moved_d = ma * m_inv * kd_norm * inflate if ma else 0.0
     moved_p = ma * m_inv * kp_norm * inflate if ma else 0.0
@@ -533,4 +611,9 @@ def balanced(inv: Invariants, t: int) -> Invariants:
     out = balance_figures(t, inv.alpha, inv.err_alpha, inv.beta, inv.err_beta, inv.gamma,
                           inv.err_gamma, inv.gamma_d, inv.err_gamma_d)
     a, da, b, db, g, dg, gd, dgd = (float(x) for x in out)
-    return Invariants(a, b, g, gd, da, db, dg, dgd)
+    dl, ddl = inv.delta, inv.err_delta
+    if dl or ddl:
+        with np.errstate(all="ignore"):
+            dl, ddl = (float(x) for x in balanced_pair(np.float64(dl), np.float64(ddl), 1, t))
+    return replace(inv, alpha=a, beta=b, gamma=g, gamma_d=gd, err_alpha=da, err_beta=db,
+                   err_gamma=dg, err_gamma_d=dgd, delta=dl, err_delta=ddl)

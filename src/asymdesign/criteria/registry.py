@@ -30,7 +30,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import ModelError
-from .rounding import RATIO_ROUNDING, fmax, proved_figures, where
+from .rounding import RATIO_ROUNDING, fmax, gyroscopic_alpha, proved_figures, where
 
 __all__ = ["BEST", "VERDICTS", "VERDICTS_BY_STRENGTH", "Criterion", "CriterionNames",
            "ProofMethod", "all_names", "check_method", "criteria", "criterion_interval", "decide",
@@ -323,11 +323,20 @@ class CriterionNames(Sequence[str]):
 
 
 def criterion_interval(criterion: Criterion, a: Any, da: Any, b: Any, db: Any, g: Any, dg: Any,
-                       gd: Any, dgd: Any) -> Interval:
+                       gd: Any, dgd: Any, dl: Any = 0.0, ddl: Any = 0.0) -> Interval:
     """``criterion.interval`` on the figures made safe by
     :func:`~asymdesign.criteria.rounding.proved_figures` (negative or NaN errors and norms are no
-    bounds). Every path calls the criteria through this. Under ``np.errstate(all="ignore")``."""
-    return criterion.interval(*proved_figures(a, da, b, db, g, dg, gd, dgd))
+    bounds), with ``alpha`` reduced by a gyroscopic part ``delta = dl +- ddl``
+    (:func:`~asymdesign.criteria.rounding.gyroscopic_alpha`; unchanged when both are 0). Every
+    path calls the criteria through this. Under ``np.errstate(all="ignore")``."""
+    a, da, b, db, g, dg, gd, dgd = proved_figures(a, da, b, db, g, dg, gd, dgd)
+    if not (isinstance(dl, float) and isinstance(ddl, float) and dl == 0.0 and ddl == 0.0):
+        if isinstance(dl, float):
+            dl, ddl = np.float64(dl), np.float64(ddl)
+        # a NaN or negative delta is no bound
+        ddl = where((ddl >= 0.0) & (dl >= 0.0), ddl, np.float64(np.inf))
+        a, da = gyroscopic_alpha(a, da, b, db, g, dg, gd, dgd, where(dl >= 0.0, dl, 0.0), ddl)
+    return criterion.interval(a, da, b, db, g, dg, gd, dgd)
 
 
 def decide(alpha: Any, err_alpha: Any, ratio: Any, lo: Any, hi: Any, margin: Any,

@@ -26,8 +26,8 @@ from ..rigorous import UNDERFLOW_FLOOR
 
 __all__ = ["EPS", "RATIO_ROUNDING", "SAFETY", "SUBNORMAL", "TINY", "balance_exponent",
            "balance_figures", "balanced_pair", "charge_input_error", "figure_error",
-           "figure_errors", "fmax", "ldexp", "maximum", "minimum", "proved_figures",
-           "safe_quotient", "sqrt", "where"]
+           "figure_errors", "fmax", "gyroscopic_alpha", "ldexp", "maximum", "minimum",
+           "proved_figures", "safe_quotient", "sqrt", "where"]
 
 #: Safety factor on the LAPACK-style error estimates.
 SAFETY = 8.0
@@ -239,3 +239,41 @@ def safe_quotient(num: Any, den: Any) -> Any:
     if isinstance(ok, _BOOLS):
         return num / den if ok else np.float64(np.inf)
     return np.where(ok, num / den, np.inf)
+
+
+def gyroscopic_alpha(a: Any, da: Any, b: Any, db: Any, g: Any, dg: Any, gd: Any, dgd: Any,
+                     dl: Any, ddl: Any) -> tuple[Any, Any]:
+    """``alpha`` of a gyroscopic system as every criterion takes it, with its error:
+    ``alpha_G = alpha - delta r``, ``r = min(gamma / beta, gamma_d)`` (docs/theory.md,
+    "Gyroscopic systems").
+
+    For an eigenvector ``x`` (``x* M x = 1``) the scalars ``d = x* D x >= beta``,
+    ``k = x* Ks x >= alpha``, ``i g = x* G x`` (``|g| <= delta``) and ``i nu = x* N x``
+    (``|nu| <= min(gamma, gamma_d d)``, so ``|nu| / d <= r``) give
+    ``d^2 k + d g nu - nu^2 >= d^2 (alpha_G - (nu/d)^2)``; the criteria bound ``(nu/d)^2`` by
+    ``gamma^2 / beta^2`` (Theorem 1) or ``gamma_d^2`` (damping-weighted), so
+    ``gamma < beta sqrt(alpha_G)`` is ``beta > gamma (delta + sqrt(delta^2 + 4 alpha)) /
+    (2 alpha)`` and ``gamma_d < sqrt(alpha_G)`` is ``gamma_d (gamma_d + delta) < alpha``
+    when ``r`` is attained by the criterion's own bound (the other makes them sharper).
+
+    The returned error ``e`` bounds both sides: ``alpha_G - e`` is at most ``alpha - da -
+    (delta + ddl) r_hi`` and ``alpha_G + e`` at least ``alpha + da - (delta - ddl) r_lo``, with
+    ``r_hi``, ``r_lo`` the extreme values of ``r`` over the error boxes, plus ``8 eps`` of the
+    magnitudes for the few roundings here (each relative ``u``; fewer than eight in a chain)
+    and the smallest subnormal. Where ``alpha_G`` is not positive it is returned as 0 (every
+    criterion then fails: ratio ``inf``). Without a gyroscopic part (``dl = ddl = 0``) this is
+    ``(a, da)`` unchanged. Arrays or scalars, under ``np.errstate(all="ignore")``.
+    """
+    gyro = (dl > 0.0) | (ddl > 0.0)
+    r = minimum(where(b > 0.0, g / b, INF), gd)
+    r_hi = minimum(where(b > db, (g + dg) / (b - db), INF), gd + dgd)
+    r_lo = minimum(maximum(g - dg, 0.0) / (b + db), maximum(gd - dgd, 0.0))
+    up = where(r_hi > 0.0, (dl + ddl) * r_hi, 0.0)           # >= delta r over the boxes
+    down = where(r_lo > 0.0, maximum(dl - ddl, 0.0) * r_lo, 0.0)  # <= delta r over the boxes
+    shift = where(r > 0.0, dl * r, 0.0)
+    a_g = maximum(a - shift, 0.0)  # where it is not positive the criterion fails: ratio inf
+    lo, hi = a - da - up, a + da - down
+    slack = 8.0 * EPS * (np.abs(a) + da + up + shift) + SUBNORMAL
+    err = maximum(a_g - lo, hi - a_g) + slack
+    err = where(err >= 0.0, err, INF)  # NaN (an infinite r against 0) is no bound
+    return where(gyro, a_g, a), where(gyro, err, da)
