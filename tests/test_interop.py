@@ -187,17 +187,19 @@ def test_top_right_block_must_be_identity():
         System.from_first_order(A)
 
 
-def test_velocity_block_must_give_symmetric_positive_definite_damping():
+def test_velocity_block_must_give_positive_semidefinite_damping():
     A = _good_A()  # from M = diag(1, 2): with the default M = I, Kd = -Y is not symmetric
-    with pytest.raises(ModelError, match=r"Kd = -M Y .* Kd is not symmetric") as info:
-        System.from_first_order(A)
-    msg = str(info.value)
-    assert "does not fit M p'' + Kd p' + Kp p = 0" in msg and "pass it as M" in msg
-    # negative damping: symmetric but not positive definite; M given, so no M hint
+    s = System.from_first_order(A)  # ... which is a gyroscopic system with A's spectrum
+    assert s.gyroscopic
+    np.testing.assert_allclose(np.sort_complex(np.linalg.eigvals(s.to_state_space())),
+                               np.sort_complex(np.linalg.eigvals(A)), rtol=1e-12)
+    # negative damping: D not positive semidefinite; without M, the hint to pass it
     B = np.block([[np.zeros((2, 2)), np.eye(2)], [-np.eye(2), np.eye(2)]])
     with pytest.raises(ModelError, match="Kd is not positive semidefinite") as info:
         System.from_first_order(B, M=np.eye(2))
     assert "pass it as M" not in str(info.value)
+    with pytest.raises(ModelError, match=r"Kd = -M Y .* pass it as M"):
+        System.from_first_order(B)
 
 
 def test_mass_matrix_errors():

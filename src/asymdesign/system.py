@@ -727,7 +727,7 @@ class System:
         try:
             return cls(M_d, Kd, Kp, name=name)
         except ModelError as exc:
-            if not str(exc).startswith("Kd"):
+            if not str(exc).startswith(("Kd", "the symmetric part D of Kd")):
                 raise
             hint = ("" if M is not None else " If A came from a system with a non-identity "
                     "mass matrix, pass it as M.")
