@@ -299,8 +299,10 @@ def spectral_abscissa(system: System, algorithm: str = "pencil", *,
     polynomial ``det(lambda^2 M + Kp)`` is a polynomial in ``lambda^2``, so with every root
     ``lambda`` also ``-lambda`` is one and the abscissa is ``>= 0``: a computed value below 0 is
     rounding and is returned as ``0.0`` (never asymptotically stable; docs/theory.md,
-    "The problem"). A singular ``Kd != 0`` needs no such rule: its undamped modes, if any,
-    come out with real parts at the rounding level on either side of 0.
+    "The problem"). The same holds for a purely gyroscopic damping ``Kd = G`` (symmetric part
+    ``D = 0``; :func:`undamped`: the eigenvalues sum to ``-trace(M^{-1} D) = 0``). A singular
+    ``D != 0`` needs no such rule: its undamped modes, if any, come out with real parts at the
+    rounding level on either side of 0.
     """
     method = renamed_keyword("spectral_abscissa", "method", "algorithm", method, algorithm)
     value = float(np.max(eigenvalues(system, method).real))
@@ -308,9 +310,15 @@ def spectral_abscissa(system: System, algorithm: str = "pencil", *,
 
 
 def undamped(system: System) -> bool:
-    """Whether ``Kd`` is exactly zero (no damping at all)."""
-    Kd = system.Kd
-    return not (Kd.nnz and np.any(Kd.data)) if hasattr(Kd, "nnz") else not np.any(Kd)
+    """Whether the symmetric damping ``D = (Kd + Kd^T)/2`` is exactly zero (no dissipation).
+
+    ``Kd = 0``, or a purely gyroscopic ``Kd = G``: the eigenvalues of
+    ``F = [[0, I], [-M^{-1} Kp, -M^{-1} Kd]]`` sum to ``-trace(M^{-1} Kd) = -trace(M^{-1} D)``
+    (``trace(M^{-1} G) = 0`` for symmetric ``M^{-1}`` and skew ``G``), which is 0, so their
+    real parts cannot all be negative: the spectral abscissa is ``>= 0`` whatever ``Kp`` is.
+    """
+    D = system.D
+    return not (D.nnz and np.any(D.data)) if hasattr(D, "nnz") else not np.any(D)
 
 
 def _accurate_congruence(L: np.ndarray, X: np.ndarray) -> tuple[np.ndarray, bool]:
@@ -566,7 +574,9 @@ def _accurate_unchecked(eq: Equilibrated, method: str) -> _Accurate:
         parts = [_accurate_congruence(L, X) for X in (M, Kd, Kp)]
         exact_whitening = all(ok for _, ok in parts)
         Mw, Kdw, Kpw = (W for W, _ in parts)
-        Mw, Kdw = 0.5 * (Mw + Mw.T), 0.5 * (Kdw + Kdw.T)
+        Mw = 0.5 * (Mw + Mw.T)
+        if np.array_equal(Kd, Kd.T):  # a gyroscopic (skew) part of Kd must be kept
+            Kdw = 0.5 * (Kdw + Kdw.T)
     else:
         exact_whitening = False
         Mw, Kdw, Kpw = np.eye(n), congruence_solve(L, Kd), congruence_solve(L, Kp)
