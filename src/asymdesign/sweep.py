@@ -10,8 +10,9 @@ Models
 * :class:`asymdesign.symbolic.ParametricSystem` — evaluated by its ``lambdify()`` functions;
   parameters declared ``positive``/``nonnegative`` are checked against the grid (the symbolic
   simplifications assumed them).
-* :class:`asymdesign.design.AffineFamily` — fixed ``M``, ``Kd``,
-  ``Kp(x) = K0 + sum_i x_i K_i`` (the operations of ``AffineFamily.Kp``), names from the family.
+* :class:`asymdesign.design.AffineFamily` — fixed ``M``, ``Kp(x) = K0 + sum_i x_i K_i`` (the
+  operations of ``AffineFamily.Kp``) and ``Kd`` or ``Kd(x) = Kd + sum_i x_i D_i`` (a varying
+  damping, with its rounding charged), names from the family.
 * any callable ``f(**arrays) -> (M, Kd, Kp)`` with ``parameters=`` names: it receives one 1-D
   array per parameter (the values at the chunk's points) and returns stacks ``(k, n, n)`` or
   shared ``(n, n)`` matrices.
@@ -268,14 +269,23 @@ class _ParametricModel:
 
 
 class _AffineModel:
-    """An ``AffineFamily``: ``M``, ``Kd`` shared, ``Kp = K0 + sum_i x_i K_i``."""
+    """An ``AffineFamily``: ``M`` shared, ``Kp = K0 + sum_i x_i K_i`` and ``Kd`` shared, or
+    ``Kd + sum_i x_i D_i`` when the damping varies (e.g. ``C + Omega G`` in a rotor's speed;
+    the operations of ``AffineFamily.damping``)."""
 
     def __init__(self, family: Any):
         self.family = family
         self.names = tuple(family.names)
 
     def check(self, axes: dict[str, np.ndarray]) -> None:
-        return None
+        if getattr(self.family, "skew_damping", False) and self._varying() \
+                and not _batch_takes_gyroscopic_errors():
+            raise ModelError("model: the damping Kd + sum_i x_i D_i of this family is not "
+                             "exactly symmetric (a gyroscopic part), and the batched criteria "
+                             "cannot charge the skew part of its rounding yet; certify the "
+                             "points one by one (asymdesign.certify(family.at(x), input_error="
+                             "family.input_error(x))) or prove intervals with "
+                             "asymdesign.proofs.certify_interval")
 
     def __call__(self, values: dict[str, np.ndarray]):
         fam = self.family
@@ -284,16 +294,52 @@ class _AffineModel:
         acc = np.zeros((k, *K0.shape))
         for name, Ki in zip(self.names, fam.K, strict=True):  # AffineFamily.Kp's order
             acc = acc + values[name][:, None, None] * np.asarray(Ki)
-        return np.asarray(fam.M), np.asarray(fam.Kd), K0 + acc
+        return np.asarray(fam.M), self._damping(values, k), K0 + acc
+
+    def _varying(self) -> bool:
+        return bool(getattr(self.family, "varying_damping", False))
+
+    def _damping(self, values: dict[str, np.ndarray], k: int) -> np.ndarray:
+        fam = self.family
+        Kd = np.asarray(fam.Kd)
+        if not self._varying():
+            return Kd
+        acc = np.zeros((k, *Kd.shape))
+        for name, Di in zip(self.names, fam.D, strict=True):  # AffineFamily.damping's order
+            acc = acc + values[name][:, None, None] * np.asarray(Di)
+        return Kd + acc
 
     def input_error(self, values: dict[str, np.ndarray]) -> dict[str, np.ndarray] | None:
         """The rounding of forming ``K0 + sum_i x_i K_i`` at each point
-        (``AffineFamily.formation_errors``), charged to ``Ks`` and ``Ka``."""
+        (``AffineFamily.formation_errors``), charged to ``Ks`` and ``Ka``; with a varying
+        damping also that of ``Kd + sum_i x_i D_i`` (:func:`asymdesign.design.family.
+        formation_error`), charged to ``Kd`` and, when the damping is not exactly symmetric
+        (``AffineFamily.skew_damping``), to its gyroscopic part ``G``."""
         errors = getattr(self.family, "formation_errors", None)
         if errors is None:
             return None
-        e = errors(np.stack([values[name] for name in self.names], axis=1))
-        return {"Ks": e, "Ka": e}
+        X = np.stack([values[name] for name in self.names], axis=1)
+        e = errors(X)
+        out = {"Ks": e, "Ka": e}
+        if self._varying():
+            from .design.family import damping_formation_errors
+
+            e_d = damping_formation_errors(self.family, X)
+            out["Kd"] = e_d
+            if getattr(self.family, "skew_damping", True):
+                out["G"] = e_d
+        return out
+
+
+def _batch_takes_gyroscopic_errors() -> bool:
+    """Whether :func:`asymdesign.batch.evaluate` accepts a gyroscopic ``"G"`` input error."""
+    from .batch import _input_errors
+
+    try:
+        _input_errors({"G": np.zeros(1)}, 1)
+    except ModelError:
+        return False
+    return True
 
 
 class _CallableModel:

@@ -347,7 +347,8 @@ def certify(system: System, method: str = "best", *, rtol: float = DEFAULT_RTOL,
 
 def min_damping_scale(system: System, method: str = "damping_weighted",
                       *, rtol: float = DEFAULT_RTOL) -> float:
-    """Smallest factor ``d*`` such that ``Kd = d * system.Kd`` is certified for every ``d > d*``.
+    """Smallest factor ``d*`` such that ``Kd = d * system.Kd`` is certified for every ``d > d*``
+    (the whole damping ``D + G`` scaled, see below).
 
     Both criteria scale as ``ratio(d) = ratio(1)/d`` (``beta`` grows like ``d``,
     ``gamma_d`` shrinks like ``1/d``), so ``d* = ratio``: Theorem 1 needs
@@ -357,6 +358,14 @@ def min_damping_scale(system: System, method: str = "damping_weighted",
     it is covered by the criteria) and ``0.0`` when ``Ka = 0``. Just above
     ``d*`` the verdict is inconclusive (rounding band). ``ModelError`` for a criterion whose
     ratio does not scale like ``1/d`` (:attr:`Criterion.inverse_in_damping`).
+
+    With a gyroscopic part (``Kd = D + G``) the *whole* damping is scaled, ``d D + d G``: a
+    rotor's gyroscopic matrix is part of its velocity-proportional forces, and the scaled
+    system is ``System(M, d * Kd, Kp)``. Then ``delta`` grows like ``d`` and
+    ``r = min(gamma / beta, gamma_d)`` shrinks like ``1/d``, so ``alpha - delta r`` is
+    invariant and both ratios still scale like ``1/d``: ``d* = ratio`` as without ``G``
+    (docs/theory.md, "Gyroscopic systems"). (Scaling ``D`` alone, with ``G`` fixed, is a
+    different question, not answered here.)
     """
     if not get(method).inverse_in_damping:
         raise ModelError(f"method: criterion {method!r} does not scale like 1/d with the "

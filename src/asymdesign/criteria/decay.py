@@ -66,6 +66,11 @@ def decay_rate(system: System, method: str = "best", *, rtol: float = DEFAULT_RT
     certified (the certified set need not be an interval, so this is the first boundary from
     ``sigma = 0``). The rounding of the shifted matrices (``Kp - sigma Kd + sigma^2 M`` cancels)
     enters each shifted certificate as an :class:`InputUncertainty`.
+
+    A gyroscopic damping ``Kd = D + G`` shifts to ``D - 2 sigma M`` and ``G``, and moves
+    ``-sigma G`` into the skew part of the stiffness (:meth:`System.shifted`); the search range
+    is set by ``beta = lambda_min(D, M)``, and the skew part of the shifted damping's rounding is
+    charged as a gyroscopic error.
     """
     check_method(method)
     base = certify(system, method, rtol=rtol)
@@ -81,6 +86,7 @@ def decay_rate(system: System, method: str = "best", *, rtol: float = DEFAULT_RT
         return max(one_norm(X), one_norm(X.T))
 
     norms = [norm(system.entered(key)) for key in ("M", "Kd", "Kp")]
+    skew_damping = system.gyroscopic or bool(system.removed_skew)
 
     def cert_at(s: float) -> Certificate | None:
         # forming the shifted matrices rounds (with cancellation): their error is input error,
@@ -92,7 +98,10 @@ def decay_rate(system: System, method: str = "best", *, rtol: float = DEFAULT_RT
         e_d = 4.0 * EPS * (d1 + 2.0 * s * m1) + floor
         if not (math.isfinite(e_k) and math.isfinite(e_d)):
             return None  # the shifted matrices' rounding is beyond the float range
-        err = InputUncertainty(Ks=e_k, Kd=e_d, Ka=e_k)
+        # the rounding error E of fl(Kd - 2 sigma M) has a skew part (||skew E||_2 <= ||E||_2)
+        # unless Kd and M are exactly symmetric (then E is: the same operations on the same
+        # operands); with a gyroscopic G it is charged as a gyroscopic error
+        err = InputUncertainty(Ks=e_k, Kd=e_d, Ka=e_k, G=e_d if skew_damping else 0.0)
         try:
             c = certify(system.shifted(s), method, rtol=rtol, input_error=err)
         except ModelError:  # Kd - 2 sigma M no longer positive definite

@@ -25,7 +25,8 @@ from ..proofs.sets import affine_parts
 from ..symbolic.parametric import ParametricSystem
 from ..system import System
 
-__all__ = ["AffineFamily", "LinearConstraints", "affine_parts", "formation_error"]
+__all__ = ["AffineFamily", "LinearConstraints", "affine_parts", "damping_formation_errors",
+           "formation_error"]
 
 _EPS = float(np.finfo(np.float64).eps)
 _TINY = float(np.finfo(np.float64).smallest_subnormal)
@@ -74,6 +75,18 @@ def formation_error(X0: np.ndarray, X: Sequence[np.ndarray], coef: Sequence[floa
     bound = _abs_norm(X0) + sum(abs(c) * _abs_norm(Xi) for c, Xi in zip(coef, X, strict=True))
     n = np.shape(X0)[0]
     return max(4.0, k + 2.0) * _EPS * bound + n * k * _TINY
+
+
+def damping_formation_errors(family: Any, X: Any) -> np.ndarray:
+    """:func:`formation_error` of ``Kd + sum_i x_i D_i`` at many points (rows of ``X``) at once:
+    the same bound, ``max(4, k + 2) eps (a(Kd) + sum_i |x_i| a(D_i)) + n k tiny``."""
+    X = np.asarray(X, dtype=np.float64).reshape(-1, len(family.D))
+    k = X.shape[1]
+    if k == 0:
+        return np.zeros(X.shape[0])
+    a = np.array([_abs_norm(Di) for Di in family.D])
+    return (max(4.0, k + 2.0) * _EPS * (_abs_norm(family.Kd) + np.abs(X) @ a)
+            + np.shape(family.Kd)[0] * k * _TINY)
 
 
 def _matrix(name: str, X: Any, n: int | None = None) -> np.ndarray:
@@ -128,7 +141,7 @@ class AffineFamily:
         except (TypeError, ValueError):
             fixed = False  # _matrix names the bad D_i below
         if fixed:
-            base = System(M, Kd, K0)  # validates M (SPD), Kd (symmetric PSD), shapes
+            base = System(M, Kd, K0)  # validates M (SPD), Kd (PSD symmetric part), shapes
         else:
             # a varying damping: Kd is Kd(0), which need not be a point of the family's domain
             # (Kd = d I with d > 0 in a box): M and the shapes are validated, Kd(x) at each
@@ -216,12 +229,22 @@ class AffineFamily:
         :func:`formation_error` for ``Ks`` and ``Ka``: the sum can cancel, so its rounding is an
         error of the certified matrix that the certificate must cover. ``M`` is used as given;
         ``Kd`` too when the damping is fixed, else ``Kd + sum_i x_i D_i`` is charged the same
-        way.
+        way (its skew part as a gyroscopic error when the damping is not exactly symmetric,
+        :attr:`skew_damping`).
         """
         x = self._x(x)
         e = formation_error(self.K0, self.K, x)
         e_d = formation_error(self.Kd, self.D, x) if self.varying_damping else 0.0
-        return InputUncertainty(Ks=e, Kd=e_d, Ka=e)
+        return InputUncertainty(Ks=e, Kd=e_d, Ka=e, G=e_d if self.skew_damping else 0.0)
+
+    @property
+    def skew_damping(self) -> bool:
+        """``Kd`` or some ``D_i`` is not exactly symmetric (a gyroscopic part, or a skew part
+        within the symmetry tolerance): the rounding of forming ``Kd(x)`` then has a skew part
+        too, which :meth:`input_error` charges as a gyroscopic error ``G`` (an exactly
+        symmetric sum has an exactly symmetric rounding error: the same operations on the same
+        operands)."""
+        return any(not np.array_equal(X, X.T) for X in (self.Kd, *self.D))
 
     def formation_errors(self, X: Any) -> np.ndarray:
         """:meth:`input_error`'s ``Ks``/``Ka`` bound at many points at once (the stiffness
