@@ -97,9 +97,15 @@ class WhitenedFamily:
     ka_d : tuple of ndarray
         ``R^{-1} skew(K_i) R^{-T} / c``, exactly skew (``Kd = R R^T``).
     beta : float
-        ``lambda_min(Kd~)`` (constant: ``M`` and ``Kd`` are fixed).
+        ``lambda_min(D~)`` of the symmetric damping ``D`` (constant: ``M`` and ``Kd`` are
+        fixed).
     scale : float
         ``c``.
+    gyro : float
+        ``delta / c`` with ``delta = ||L^{-1} G L^{-T}||_2`` the mass-whitened norm of a fixed
+        gyroscopic part ``G`` of the damping (0 without one; docs/theory.md, "Gyroscopic
+        systems"). :func:`criterion_constraints` then asks ``s^2 + gyro s <= lambda_min``
+        (``s`` the normalized left-hand side), a convex inner form of the gyroscopic criteria.
     """
 
     ks: tuple[np.ndarray, ...]
@@ -107,6 +113,7 @@ class WhitenedFamily:
     ka_d: tuple[np.ndarray, ...]
     beta: float
     scale: float
+    gyro: float = 0.0
 
     @property
     def dim(self) -> int:
@@ -124,7 +131,9 @@ def whiten_family(family: AffineFamily, x_ref: np.ndarray | None = None) -> Whit
     ``Ka^_i = R^{-1} skew(K_i) R^{-T}`` with ``Kd = R R^T``; results are re-symmetrized
     (resp. re-skewed) so that cvxpy sees exactly symmetric ``lambda_min`` arguments, then
     normalized as described in :class:`WhitenedFamily` (Clarabel scales each semidefinite
-    cone uniformly, so the blocks should be of order one).
+    cone uniformly, so the blocks should be of order one). A gyroscopic damping ``Kd = D + G``
+    is whitened by the Cholesky factor of ``D`` (``System.chol_Kd``) and its ``G`` enters as
+    :attr:`WhitenedFamily.gyro`.
     """
     family.require_fixed_damping("whiten_family")
     base = family.at(np.zeros(family.dim))
@@ -137,15 +146,21 @@ def whiten_family(family: AffineFamily, x_ref: np.ndarray | None = None) -> Whit
     ks = [sym(congruence_solve(L, sym(K))) for K in mats]
     ka = [skew(congruence_solve(L, skew(K))) for K in mats]
     ka_d = [skew(congruence_solve(R, skew(K))) for K in mats]
-    beta = invariants(base).beta
+    inv = invariants(base)
+    beta = inv.beta
     norms = [float(np.linalg.norm(S, 2)) for S in ks]
     c2 = norms[0] if norms[0] > 0 else max(norms)
     if x_ref is not None:
         alpha_ref = float(np.linalg.eigvalsh(ks[0] + np.tensordot(x_ref, ks[1:], axes=1))[0])
         c2 = alpha_ref if alpha_ref > 0 else c2
     c = math.sqrt(c2) if c2 > 0 else 1.0
+    # the upper end of delta's interval: the design's convex form is then an inner one
+    gyro = (inv.delta + inv.err_delta) / c if base.gyroscopic else 0.0
+    if not math.isfinite(gyro):
+        raise ModelError("whiten_family: the gyroscopic part of Kd has no finite bound "
+                         "(delta out of range): no convex design")
     return WhitenedFamily(tuple(S / c**2 for S in ks), tuple(A / (beta * c) for A in ka),
-                          tuple(A / c for A in ka_d), beta, c)
+                          tuple(A / c for A in ka_d), beta, c, gyro)
 
 
 def affine_matrix(mats: Sequence[np.ndarray], x: cp.Expression) -> cp.Expression:
@@ -165,10 +180,24 @@ def criterion_constraints(family: AffineFamily | WhitenedFamily, x: cp.Expressio
     (docs/theory.md, "Certificates"; docs/theory.md, "Convexity of the certified set"), in the
     normalized form of :class:`WhitenedFamily` with the relative ``margin`` added to the left-hand
     side. ``margin = 0`` gives the closure of the certified set.
+
+    With a fixed gyroscopic part ``G`` of the damping (``wf.gyro = delta / c > 0``) the
+    criteria are those of docs/theory.md, "Gyroscopic systems" with ``alpha`` replaced by
+    ``alpha - delta r``; taking ``r = gamma_d`` (damping-weighted) or ``r = gamma / beta``
+    (Theorem 1), i.e. the upper end of ``r = min(gamma / beta, gamma_d)``, both read
+    ``s^2 + g s < lambda`` in normalized terms (``s`` the left-hand side above, ``g = wf.gyro``,
+    ``lambda = lambda_min(ks(x))``), i.e. ``s + g/2 < sqrt(lambda + g^2/4)``: still DCP and
+    convex in ``x`` (a nondecreasing convex function of the convex ``s`` against a concave
+    right-hand side), and an inner form of the certificate's own condition (which uses the
+    smaller ``r``). The design's points are certified by :func:`asymdesign.certify` in any case.
     """
     wf = family if isinstance(family, WhitenedFamily) else whiten_family(family)
     ks = affine_matrix(wf.ks, x)
-    root = cp.sqrt(cp.lambda_min(0.5 * (ks + ks.T)))
+    half = 0.5 * wf.gyro
+    if half > 0.0:
+        root = cp.sqrt(cp.lambda_min(0.5 * (ks + ks.T)) + half * half) - half
+    else:
+        root = cp.sqrt(cp.lambda_min(0.5 * (ks + ks.T)))
     lhs = cp.sigma_max(affine_matrix(wf.skew_terms(design_method(method)), x))
     return [lhs + margin <= root]
 

@@ -125,7 +125,10 @@ def _sym_input(name: str, X: Any, n: int) -> np.ndarray:
     if A.shape != (n, n) or not np.all(np.isfinite(A)):
         raise ModelError(f"{name} must be a finite {n}x{n} matrix (got shape {A.shape})")
     if np.max(np.abs(A - A.T), initial=0.0) > 1e-10 * np.max(np.abs(A), initial=0.0):
-        raise ModelError(f"{name} must be symmetric (damping directions are symmetric)")
+        raise ModelError(f"min_damping does not support gyroscopic damping yet: {name} has a "
+                         "skew part (Kd0 and the damping directions D_j must be symmetric); "
+                         "for a gyroscopic system decide a damping by asymdesign.proofs."
+                         "certify_interval over an AffineFamily with damping directions D")
     return sym(A)
 
 

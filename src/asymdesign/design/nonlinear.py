@@ -350,6 +350,23 @@ def _try_system(par: Parametrization, x: np.ndarray) -> System | None:
         return None
 
 
+def _refuse_gyroscopic(par: Parametrization, starts: np.ndarray) -> None:
+    """``ModelError`` when the damping has a skew (gyroscopic) part at a start point.
+
+    The NLP blocks (:data:`asymdesign.design.forms.DESIGN_FORMS`) are the LMIs of a symmetric
+    ``Kd``; with a gyroscopic part they would design while ignoring it (the final
+    :func:`asymdesign.certify` would still refuse an uncertified point, but the optimum would
+    be meaningless). Points where no valid system exists are skipped here.
+    """
+    for x in starts:
+        system = _try_system(par, x)
+        if system is not None and system.gyroscopic:
+            raise ModelError("design_nonlinear does not support gyroscopic damping yet: Kd has a "
+                             "skew part G at the start point (the nonlinear design forms are "
+                             "the LMIs of a symmetric Kd); use max_parameter (conic, fixed G) "
+                             "or max_parameter(..., method='lyapunov')")
+
+
 def _start_points(lb: np.ndarray, ub: np.ndarray, start: Any, n_starts: int,
                   seed: int) -> np.ndarray:
     """The given start (or the box centre) first, then a seeded Latin hypercube in the box.
@@ -598,6 +615,7 @@ def _setup(param, objective, lb, ub, method, formulation, constraints, start, n_
     st.objective_fn = ca.Function("objective", [p], [obj])
     st.user_fn = None if user is None else ca.Function("g", [p], [user])
     starts = _start_points(lo, hi, start, n_starts, seed)
+    _refuse_gyroscopic(par, starts)
     notes: list[str] = []
     st.scales = _block_scales(st, starts)  # the centering NLP always uses the blocks
     if form == "closed_form":

@@ -136,6 +136,13 @@ def certify_polytope(family: AffineFamily | ParametricSystem, vertices: Sequence
     """
     fam = _as_family(family)
     fam.require_fixed_damping("certify_polytope")
+    if fam.at(np.zeros(fam.dim)).gyroscopic:
+        raise ModelError(
+            "certify_polytope does not support gyroscopic damping yet: with a skew part G of Kd "
+            "the criteria use alpha - delta min(gamma/beta, gamma_d), whose certified set need "
+            "not be convex (the minimum of two convex functions), so certified vertices prove "
+            "nothing about the polytope; use asymdesign.proofs.certify_box (Lyapunov proofs, "
+            "any real Kd) instead")
     V = _vertices(vertices, fam.dim)
     used = BEST_DESIGN_CRITERION if method == "best" else method
     certs = tuple(certify(fam.at(v), used, input_error=fam.input_error(v)) for v in V)
