@@ -66,9 +66,21 @@ def interval(a: Any, da: Any, b: Any, db: Any, g: Any, dg: Any, gd: Any, dgd: An
 
 def closed_form(f: Any) -> tuple[Any, str]:
     """The condition as a matrix inequality for SymPy derivations (docs/theory.md,
-    "Certificates"): ``det(Kd) Ks - (w^T Kd w) M > 0``."""
-    return (f.detKd * f.Ks - f.wDw * f.M,
-            "condition: det(Kd) Ks - (w^T Kd w) M > 0, i.e. gamma_d^2 < alpha")
+    "Certificates"): ``det(Kd) Ks - (w^T Kd w) M > 0``. With a gyroscopic damping
+    (``f.gyroscopic``; ``Kd`` is then its symmetric part ``D``) the condition ``gamma_d
+    (gamma_d + delta) < alpha`` ("Gyroscopic systems"), i.e. ``lambda_min(S, M) > sqrt(P)``
+    with ``S = det(D) Ks - (w^T D w) M`` and ``P = det(D) (w^T D w) (v^T M v) / det M``
+    (``S / det D = Ks - gamma_d^2 M``, ``sqrt(P) / det D = delta gamma_d``), as the conditions
+    of ``f.exceeds``."""
+    S = f.detKd * f.Ks - f.wDw * f.M
+    if not f.gyroscopic:
+        return S, "condition: det(Kd) Ks - (w^T Kd w) M > 0, i.e. gamma_d^2 < alpha"
+    P = f.detKd * f.wDw * f.gMg / f.detM
+    return f.exceeds(S, P), (
+        "gyroscopic condition: gamma_d (gamma_d + delta) < alpha, i.e. lambda_min(S, M) > "
+        "sqrt(P) with S = det(D) Ks - (w^T D w) M, P = det(D) (w^T D w) (v^T M v) / det(M) "
+        "(D, G the symmetric and skew parts of Kd, v the axial vector of G; w^T D w = k_a^2, "
+        "v^T M v = g^2 for n = 2)")
 
 
 CRITERION = register(Criterion(
@@ -81,6 +93,7 @@ CRITERION = register(Criterion(
     ratio=ratio,
     interval=interval,
     closed_form=closed_form,
+    closed_form_gyroscopic=True,
     inverse_in_damping=True,  # beta grows like d, gamma_d shrinks like 1/d
     source='docs/theory.md, "Certificates"',
     color="tab:orange",

@@ -87,6 +87,11 @@ class Criterion:
         detKd, wMw, wDw, beta`` (SymPy matrices and expressions; ``beta`` may be ``None``),
         return ``(P, note)`` with ``P`` a matrix whose positive definiteness is the condition
         (``None`` when there is no closed form) and a sentence for the derivation's notes.
+        ``P`` may instead be a sequence of expressions, each ``> 0`` (the gyroscopic forms).
+    closed_form_gyroscopic : bool
+        Whether ``closed_form`` accounts for a gyroscopic damping (its attributes ``gyroscopic``
+        and ``gMg``, ``delta^2 = gMg / det M``); derivations of a gyroscopic system with a
+        criterion whose closed form does not are refused rather than ignore ``G``.
     """
 
     name: str
@@ -101,6 +106,7 @@ class Criterion:
     color: str = "tab:gray"
     closed_form: Callable[[Any], tuple[Any, str]] | None = None
     inverse_in_damping: bool = False
+    closed_form_gyroscopic: bool = False
 
     def to_dict(self) -> dict[str, Any]:
         """The descriptive fields (the functions are left out)."""

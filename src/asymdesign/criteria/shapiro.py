@@ -63,12 +63,25 @@ def interval(a: Any, da: Any, b: Any, db: Any, g: Any, dg: Any, gd: Any, dgd: An
 def closed_form(f: Any) -> tuple[Any, str]:
     """The condition as a matrix inequality for SymPy derivations (docs/theory.md,
     "Certificates"): ``beta^2 det(M) Ks - (w^T M w) M > 0`` with ``w`` the axial vector of ``Ka``
-    (``n <= 3``), or ``None`` when ``beta`` has no closed form."""
+    (``n <= 3``), or ``None`` when ``beta`` has no closed form. With a gyroscopic damping
+    (``f.gyroscopic``) the condition ``beta > gamma (delta + sqrt(delta^2 + 4 alpha)) /
+    (2 alpha)``, i.e. ``gamma^2 / beta^2 + delta gamma / beta < alpha`` ("Gyroscopic
+    systems", with ``r = gamma / beta``), i.e. ``lambda_min(S, M) > sqrt(P)`` with
+    ``S = beta^2 det(M) Ks - (w^T M w) M`` and ``P = beta^2 (v^T M v) (w^T M w)``, as the
+    conditions of ``f.exceeds``."""
     if f.beta is None:
         return None, ("beta = lambda_min(Kd, M) is a cubic root depending on the parameters: no "
                       "closed-form Theorem 1 condition; use method='damping_weighted'")
-    return (f.beta**2 * f.detM * f.Ks - f.wMw * f.M,
-            "condition: beta^2 det(M) Ks - (w^T M w) M > 0, i.e. gamma^2/beta^2 < alpha")
+    S = f.beta**2 * f.detM * f.Ks - f.wMw * f.M
+    if not f.gyroscopic:
+        return S, "condition: beta^2 det(M) Ks - (w^T M w) M > 0, i.e. gamma^2/beta^2 < alpha"
+    P = f.beta**2 * f.gMg * f.wMw
+    return f.exceeds(S, P), (
+        "gyroscopic condition: beta > gamma (delta + sqrt(delta^2 + 4 alpha)) / (2 alpha), i.e. "
+        "lambda_min(S, M) > sqrt(P) with S = beta^2 det(M) Ks - (w^T M w) M, "
+        "P = beta^2 (v^T M v) (w^T M w) (beta of the symmetric part D of Kd, v the axial vector "
+        "of its skew part G; v^T M v = g^2 for n = 2). The numeric certificate reduces alpha by "
+        "delta min(gamma/beta, gamma_d) and may certify more")
 
 
 CRITERION = register(Criterion(
@@ -81,6 +94,7 @@ CRITERION = register(Criterion(
     ratio=ratio,
     interval=interval,
     closed_form=closed_form,
+    closed_form_gyroscopic=True,
     inverse_in_damping=True,  # beta grows like d, gamma_d shrinks like 1/d
     source='docs/theory.md, "Certificates"',
     color="tab:blue",

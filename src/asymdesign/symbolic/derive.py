@@ -17,6 +17,26 @@ Eigenvalue-free conditions (both ``n``), each a set of Sylvester leading minors 
 Together with the validity conditions (leading minors of ``M`` and ``Kd`` positive) these are
 rational inequalities in the parameters for polynomial parametrizations: the admissible set is
 solved exactly (``asymdesign.symbolic.sets``).
+
+Gyroscopic damping ``Kd = D + G`` (docs/theory.md, "Gyroscopic systems" and "Closed forms"):
+``beta``, ``gamma_d``, ``det Kd`` and ``w^T Kd w`` are those of the symmetric part ``D``, and
+``delta = ||L^{-1} G L^{-T}||_2`` has the closed form ``delta^2 = v^T M v / det M`` with ``v``
+the axial vector of ``G`` (``delta = |g| / sqrt(det M)`` for ``n = 2``, ``G = g J``), from the
+same identity. The criteria become
+
+* damping-weighted: ``gamma_d (gamma_d + delta) < alpha``  <=>
+  ``lambda_min(S, M) > sqrt(P)`` with ``S = det(D) Ks - (w^T D w) M``,
+  ``P = det(D) (w^T D w) (v^T M v) / det M``;
+* Theorem 1: ``beta > gamma (delta + sqrt(delta^2 + 4 alpha)) / (2 alpha)``  <=>
+  ``lambda_min(S, M) > sqrt(P)`` with ``S = beta^2 det(M) Ks - (w^T M w) M``,
+  ``P = beta^2 (v^T M v) (w^T M w)``.
+
+For ``n = 2``, ``lambda_min(S, M) > sqrt(P)`` is, with ``b = S00 M11 + S11 M00 - 2 S01 M01`` (so
+that ``det(S - t M) = det(M) t^2 - b t + det S``), the four polynomial conditions ``b > 0``,
+``b^2 - 4 det(M)^2 P > 0``, ``det(M) P + det S > 0`` and ``(det(M) P + det S)^2 - b^2 P > 0``
+(``sqrt(P)`` lies below both roots of ``det(S - t M)``: below their mean, where the quadratic is
+positive). For ``n = 3`` the Sylvester minors of ``S - sqrt(P) M`` are used (non-polynomial: the
+admissible set is then found on a grid).
 """
 
 from __future__ import annotations
@@ -39,6 +59,7 @@ from .sets import NonPolynomialError, ParameterSet, solve_inequalities
 __all__ = ["Derivation", "derive", "leading_minors"]
 
 _LAM = sp.Symbol("lambda")
+_ZERO = sp.Integer(0)
 
 
 def leading_minors(A: sp.MatrixBase) -> list[sp.Expr]:
@@ -69,7 +90,7 @@ def _skew_weights(Ka: sp.MatrixBase, X: sp.MatrixBase) -> sp.Expr:
 
 def _validity(psys: ParametricSystem) -> list[sp.Expr]:
     out = []
-    for mat in (psys.M, psys.Kd):
+    for mat in (psys.M, psys.D):
         out += [m for m in leading_minors(mat) if not (m.is_number and m > 0)]
     return out
 
@@ -77,9 +98,10 @@ def _validity(psys: ParametricSystem) -> list[sp.Expr]:
 @dataclass(frozen=True)
 class ClosedFormFigures:
     """What a criterion's ``closed_form`` receives (:class:`asymdesign.criteria.Criterion`):
-    SymPy matrices ``Ks``, ``M``, ``Kd``, ``det(M)``, ``det(Kd)``, the skew weights ``w^T M w``
-    and ``w^T Kd w`` (``w`` the axial vector of ``Ka``) and ``beta`` (``None`` without a closed
-    form)."""
+    SymPy matrices ``Ks``, ``M``, ``Kd`` (the symmetric damping ``D``), ``det(M)``, ``det(D)``,
+    the skew weights ``w^T M w`` and ``w^T D w`` (``w`` the axial vector of ``Ka``), ``beta``
+    (``None`` without a closed form) and, for a gyroscopic damping, ``gMg = v^T M v`` (``v`` the
+    axial vector of ``G``, ``g^2`` for ``n = 2``: ``delta^2 = gMg / det M``)."""
 
     Ks: sp.MatrixBase
     M: sp.MatrixBase
@@ -89,6 +111,28 @@ class ClosedFormFigures:
     wMw: sp.Expr
     wDw: sp.Expr
     beta: sp.Expr | None
+    gMg: sp.Expr = _ZERO
+
+    @property
+    def gyroscopic(self) -> bool:
+        """True when the damping has a gyroscopic part (``gMg`` not identically 0)."""
+        return not (self.gMg.is_number and self.gMg == 0)
+
+    def exceeds(self, S: sp.MatrixBase, P: sp.Expr) -> list[sp.Expr]:
+        """Conditions ``c > 0`` equivalent to ``lambda_min(S, M) > sqrt(P)`` (``P >= 0``).
+
+        ``n = 2``: four polynomial conditions (module docstring); ``n = 3``: the Sylvester minors
+        of ``S - sqrt(P) M``; ``P = 0``: those of ``S``."""
+        P = sp.factor(P)
+        if P.is_number and P == 0:
+            return leading_minors(S)
+        M = self.M
+        if S.rows != 2:
+            return leading_minors(S - sp.sqrt(P) * M)
+        b = sp.expand(S[0, 0] * M[1, 1] + S[1, 1] * M[0, 0] - 2 * S[0, 1] * M[0, 1])
+        q0 = sp.expand(self.detM * P + S.det(method="berkowitz"))
+        return [sp.factor(sp.together(c)) for c in
+                (b, b**2 - 4 * self.detM**2 * P, q0, q0**2 - b**2 * P)]
 
 
 @dataclass(frozen=True)
@@ -102,7 +146,8 @@ class Derivation:
     alpha, beta : sympy.Expr or None
         Closed forms (``n = 2``), algebraic numbers (constant ``n = 3`` pencils), else None.
     gamma, gamma_d : sympy.Expr or None
-        Closed forms (``n <= 3``).
+        Closed forms (``n <= 3``); ``beta`` and ``gamma_d`` are those of the symmetric damping
+        ``D`` when ``Kd`` has a gyroscopic part.
     alpha_polynomial : sympy.Expr
         ``det(Ks - lambda M)``: ``alpha`` is its smallest root.
     conditions : tuple of sympy.Expr
@@ -117,7 +162,11 @@ class Derivation:
     admissible : ParameterSet or None
         Where the criterion (and validity) holds.
     exact : ExactRegion or None
-        Liénard–Chipart conditions and, for one parameter, the exactly stable set.
+        Liénard–Chipart conditions (of the full ``Kd``) and, for one parameter, the exactly
+        stable set.
+    delta : sympy.Expr or None
+        Closed form of the mass-whitened norm of the gyroscopic part ``G`` of ``Kd``
+        (``n <= 3``; ``None`` without one).
     """
 
     system: ParametricSystem
@@ -134,6 +183,7 @@ class Derivation:
     admissible: ParameterSet | None = None
     exact: ExactRegion | None = None
     fixed: Mapping[str, Any] = field(default_factory=dict)
+    delta: sp.Expr | None = None
 
     # ----------------------------------------------------------- comparisons
     @property
@@ -155,10 +205,11 @@ class Derivation:
         """Vectorized NumPy evaluation of the criterion over parameter arrays.
 
         Returns a function of the parameters (in ``system.params`` order, broadcastable arrays)
-        giving ``alpha, beta, gamma, gamma_d, ratio, certified``, computed by
+        giving ``alpha, beta, gamma, gamma_d, delta, ratio, certified``, computed by
         :func:`asymdesign.certify_batch`: ``certified`` is the error-controlled verdict of the
         batched certificate (identical to :func:`asymdesign.certify` away from the rounding
-        band).
+        band). A gyroscopic system is certified point by point with
+        :func:`asymdesign.certify`.
         """
         return _criterion_function(self.system, self.method, self.fixed)
 
@@ -174,6 +225,7 @@ class Derivation:
             "beta": s(self.beta),
             "gamma": s(self.gamma),
             "gamma_d": s(self.gamma_d),
+            "delta": s(self.delta),
             "alpha_polynomial": str(self.alpha_polynomial),
             "conditions": [f"{c} > 0" for c in self.conditions],
             "validity": [f"{c} > 0" for c in self.validity],
@@ -220,39 +272,57 @@ def derive(psys: ParametricSystem, method: str = "damping_weighted", *,
     check_method(method, allow_best=False)
     fixed = dict(fixed or {})
     n = psys.n
-    Ks, Ka, M, Kd = psys.Ks, psys.Ka, psys.M, psys.Kd
+    Ks, Ka, M, Kd = psys.Ks, psys.Ka, psys.M, psys.D  # Kd: the symmetric damping D
     alpha_poly = sp.factor(sp.expand((Ks - _LAM * M).det(method="berkowitz")))
     notes: list[str] = []
     if n > 3:
         notes.append(f"n = {n}: alpha, beta, gamma are extreme eigenvalues of {n}x{n} pencils "
                      "with no closed form; use asymdesign.certify numerically")
         return Derivation(psys, method, None, None, None, None, alpha_poly, (), (), tuple(notes))
+    criterion = get(method)
+    if criterion.closed_form is None:
+        raise ValueError(f"criterion {method!r} has no closed form for derivations")
+    if psys.gyroscopic and not criterion.closed_form_gyroscopic:
+        raise ValueError(f"criterion {method!r} has no closed form for a gyroscopic damping "
+                         "(Kd with a skew part G); it would ignore G. Use "
+                         "method='damping_weighted' or 'shapiro', or asymdesign.certify "
+                         "numerically")
     alpha = _pencil_min_root(Ks, M)
     beta = _pencil_min_root(Kd, M)
     if n == 1:
         alpha, beta = sp.factor(Ks[0, 0] / M[0, 0]), sp.factor(Kd[0, 0] / M[0, 0])
     if n == 1:
-        wMw = wDw = sp.Integer(0)
+        wMw = wDw = gMg = sp.Integer(0)
     else:
         wMw, wDw = _skew_weights(Ka, M), _skew_weights(Ka, Kd)
+        gMg = _skew_weights(psys.G, M) if psys.gyroscopic else sp.Integer(0)
     detM, detKd = sp.factor(M.det()), sp.factor(Kd.det())
     gamma = sp.sqrt(sp.factor(wMw / detM))
     gamma_d = sp.sqrt(sp.factor(wDw / detKd))
+    delta = sp.sqrt(sp.factor(gMg / detM)) if psys.gyroscopic else None
     if n == 3 and alpha is None:
         notes.append("alpha is the smallest root of the cubic det(Ks - lambda M) = 0; the "
                      "condition is used in its eigenvalue-free (Sylvester) form")
-    criterion = get(method)
-    if criterion.closed_form is None:
-        raise ValueError(f"criterion {method!r} has no closed form for derivations")
-    form, note = criterion.closed_form(ClosedFormFigures(Ks, M, Kd, detM, detKd, wMw, wDw, beta))
+    figures = ClosedFormFigures(Ks, M, Kd, detM, detKd, wMw, wDw, beta, gMg)
+    form, note = criterion.closed_form(figures)
     notes.append(note)
-    conds = [] if form is None else leading_minors(form)
+    if form is None:
+        conds = []
+    elif isinstance(form, sp.MatrixBase):
+        conds = leading_minors(form)
+    else:
+        conds = [sp.factor(c) for c in form]
     if n == 3 and alpha is not None:
         notes.append("M, Ks constant: alpha is an algebraic number (CRootOf)")
+    if psys.gyroscopic and n == 3 and any(not a.exp.is_integer for c in conds
+                                          for a in c.atoms(sp.Pow) if a.free_symbols):
+        notes.append("n = 3 gyroscopic: the conditions hold square roots (not polynomial); the "
+                     "admissible set is found on a grid")
     conds = [c for c in conds if not (c.is_number and c > 0)]
     validity = _validity(psys)
     deriv = Derivation(psys, method, alpha, beta, gamma, gamma_d, alpha_poly, tuple(conds),
-                       tuple(validity), tuple(notes), fixed={str(k): v for k, v in fixed.items()})
+                       tuple(validity), tuple(notes), fixed={str(k): v for k, v in fixed.items()},
+                       delta=delta)
     if form is None:
         return deriv
     return _with_sets(deriv, parameter, domain, fixed, exact)
@@ -310,9 +380,12 @@ def _criterion_function(psys: ParametricSystem, method: str,
         shape = np.broadcast_shapes(M.shape[:-2], Kd.shape[:-2], Kp.shape[:-2])
         n = M.shape[-1]
         stacks = [np.broadcast_to(X, (*shape, n, n)).reshape(-1, n, n) for X in (M, Kd, Kp)]
+        if psys.gyroscopic:  # the batch takes symmetric Kd only: the per-system certificate
+            return _pointwise(stacks, method, shape)
         res = certify_batch(*stacks, method, invalid="mark")
         out = {key: getattr(res, key).reshape(shape)
                for key in ("alpha", "beta", "gamma", "gamma_d")}
+        out["delta"] = np.where(res.valid, 0.0, np.nan).reshape(shape)
         ratio = np.where(res.valid, res.ratio[method], np.inf)
         out["ratio"] = ratio.reshape(shape)
         out["certified"] = res.certified[method].reshape(shape)
@@ -321,3 +394,27 @@ def _criterion_function(psys: ParametricSystem, method: str,
     return evaluate
 
 
+def _pointwise(stacks: list[np.ndarray], method: str, shape: tuple[int, ...]
+               ) -> dict[str, np.ndarray]:
+    """:func:`asymdesign.certify` at every point of the stacks (gyroscopic damping); invalid
+    points (a ``ModelError`` of :class:`~asymdesign.system.System`) get NaN figures, ratio
+    ``inf`` and ``certified = False``."""
+    from ..criteria import certify
+    from ..errors import ModelError
+    from ..system import System
+
+    keys = ("alpha", "beta", "gamma", "gamma_d", "delta")
+    N = stacks[0].shape[0]
+    out = {k: np.full(N, np.nan) for k in keys}
+    out["ratio"] = np.full(N, np.inf)
+    out["certified"] = np.zeros(N, dtype=bool)
+    for i in range(N):
+        try:
+            c = certify(System(*(X[i] for X in stacks)), method)
+        except ModelError:
+            continue
+        for k in keys:
+            out[k][i] = getattr(c, k)
+        out["ratio"][i] = c.ratio
+        out["certified"][i] = c.certified
+    return {k: v.reshape(shape) for k, v in out.items()}

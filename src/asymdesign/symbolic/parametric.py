@@ -1,9 +1,12 @@
 """Parametric systems ``M(s), Kd(s), Kp(s)`` with SymPy entries (docs/theory.md, "Closed forms").
 
 A :class:`ParametricSystem` holds SymPy matrices whose entries are expressions in declared
-parameter symbols. It evaluates to a numeric :class:`~asymdesign.system.System` (``.at``), compiles
-to NumPy functions vectorized over parameter arrays (``.lambdify``) and to CasADi functions for the
-design module (``.to_casadi``).
+parameter symbols. ``Kd`` may have a skew (gyroscopic) part, e.g. ``Kd = [[d, Omega g],
+[-Omega g, d]]`` with a speed parameter ``Omega``: it is split into ``D = (Kd + Kd^T)/2`` and
+``G = (Kd - Kd^T)/2`` by simplification (docs/theory.md, "Gyroscopic systems"). It evaluates to
+a numeric :class:`~asymdesign.system.System` (``.at``; the gyroscopic ``Kd`` as it is),
+compiles to NumPy functions vectorized over parameter arrays (``.lambdify``) and to CasADi
+functions for the design module (``.to_casadi``).
 """
 
 from __future__ import annotations
@@ -90,8 +93,12 @@ class ParametricSystem:
     Parameters
     ----------
     M, Kd, Kp : sympy.Matrix or nested lists of numbers / SymPy expressions
-        ``M`` and ``Kd`` must be symmetric as expressions (checked by simplification); their
-        positive definiteness is checked where the system is evaluated (``.at``).
+        ``M`` must be symmetric as expressions (checked by simplification). ``Kd`` is any
+        square matrix: its symmetric part :attr:`D` is the damping, its skew part :attr:`G`
+        (simplified; :attr:`gyroscopic` when not identically zero) the gyroscopic forces, e.g.
+        ``Omega g [[0, 1], [-1, 0]]`` with a speed parameter ``Omega``. A constant ``M`` or
+        ``D`` must be positive definite (Sylvester's criterion, exactly); otherwise positive
+        (semi)definiteness is checked where the system is evaluated (``.at``).
     params : sequence of sympy.Symbol or str
         The parameters, in order. Strings become real symbols. Every free symbol of the matrices
         must be declared.
@@ -100,7 +107,8 @@ class ParametricSystem:
     Raises
     ------
     ModelError
-        Undeclared symbols, shapes, non-symmetric ``M`` or ``Kd``.
+        Undeclared symbols, shapes, non-symmetric ``M``, a constant ``M`` or ``D`` that is not
+        positive definite.
     """
 
     def __init__(self, M: Any, Kd: Any, Kp: Any, params: Sequence[Any], *,
@@ -117,16 +125,25 @@ class ParametricSystem:
             if extra:
                 raise ModelError(f"{key} uses undeclared symbol(s): "
                                  f"{', '.join(sorted(str(x) for x in extra))}")
-        for key in ("M", "Kd"):
-            diff = (mats[key] - mats[key].T).applyfunc(sp.simplify)
-            if any(e != 0 for e in diff):
-                raise ModelError(f"{key} is not symmetric")
-            if not mats[key].free_symbols:  # constant: positive definite by Sylvester's criterion
+        diff = (mats["M"] - mats["M"].T).applyfunc(sp.simplify)
+        if any(e != 0 for e in diff):
+            raise ModelError("M is not symmetric")
+        Kd = mats["Kd"]
+        G = ((Kd - Kd.T) / 2).applyfunc(sp.simplify)
+        self._gyroscopic = any(e != 0 for e in G)
+        D = ((Kd + Kd.T) / 2).applyfunc(sp.simplify) if self._gyroscopic else Kd
+        self._D: sp.ImmutableMatrix = sp.ImmutableMatrix(D)
+        self._G: sp.ImmutableMatrix = (sp.ImmutableMatrix(G) if self._gyroscopic
+                                       else sp.ImmutableMatrix.zeros(n, n))
+        what = {"M": "M is", "Kd": "Kd has a symmetric part D that is" if self._gyroscopic
+                else "Kd is"}
+        for key, mat in (("M", mats["M"]), ("Kd", self._D)):
+            if not mat.free_symbols:  # constant: positive definite by Sylvester's criterion
                 for k in range(1, n + 1):
-                    minor = sp.nsimplify(mats[key][:k, :k].det())
+                    minor = sp.nsimplify(mat[:k, :k].det())
                     if not bool(minor > 0):
-                        raise ModelError(f"{key} is not positive definite (leading minor of order "
-                                         f"{k} is {minor})")
+                        raise ModelError(f"{what[key]} not positive definite (leading minor of "
+                                         f"order {k} is {minor})")
         self.M: sp.ImmutableMatrix = mats["M"]
         self.Kd: sp.ImmutableMatrix = mats["Kd"]
         self.Kp: sp.ImmutableMatrix = mats["Kp"]
@@ -144,6 +161,23 @@ class ParametricSystem:
     def Ka(self) -> sp.ImmutableMatrix:
         """Skew part ``(Kp - Kp^T)/2``."""
         return sp.ImmutableMatrix((self.Kp - self.Kp.T) / 2)
+
+    @property
+    def D(self) -> sp.ImmutableMatrix:
+        """Symmetric part ``(Kd + Kd^T)/2`` of the damping (simplified; ``Kd`` itself when
+        there is no gyroscopic part)."""
+        return self._D
+
+    @property
+    def G(self) -> sp.ImmutableMatrix:
+        """Gyroscopic (skew) part ``(Kd - Kd^T)/2`` of the damping, simplified (zero when
+        there is none)."""
+        return self._G
+
+    @property
+    def gyroscopic(self) -> bool:
+        """True when the skew part :attr:`G` of ``Kd`` is not identically zero."""
+        return self._gyroscopic
 
     @property
     def constant_M_Kd(self) -> bool:
