@@ -3,8 +3,9 @@
 One home for each: :func:`fmt` is the number formatter of the command line, the study report and
 the CSV-free summaries (:func:`percent` and :func:`degrees` are its two unit variants),
 :func:`method_label` the one map from a criterion's name to its readable label,
-:func:`set_text` the one printer of a parameter set (open and closed ends as brackets), and
-:func:`columns` / :func:`md_table` the aligned text and Markdown tables.
+:func:`set_text` the one printer of a parameter set (open and closed ends as brackets),
+:func:`columns` / :func:`md_table` the aligned text and Markdown tables, and
+:func:`gyroscopic_note` the one sentence on a gyroscopic system's reduced ``alpha``.
 """
 
 from __future__ import annotations
@@ -20,6 +21,8 @@ __all__ = [
     "columns",
     "degrees",
     "fmt",
+    "gyroscopic",
+    "gyroscopic_note",
     "md_table",
     "method_label",
     "percent",
@@ -119,3 +122,28 @@ def md_table(header: Sequence[str], rows: Sequence[Sequence[Any]]) -> list[str]:
 
     return ["| " + " | ".join(header) + " |", "|" + "---|" * len(header),
             *("| " + " | ".join(cell(v) for v in r) + " |" for r in rows)]
+
+
+def gyroscopic(cert: Any) -> bool:
+    """Whether a certificate is of a system with a gyroscopic damping (``delta > 0``)."""
+    delta = getattr(cert, "delta", 0.0)
+    return isinstance(delta, (int, float)) and delta > 0
+
+
+def gyroscopic_note(cert: Any) -> str | None:
+    """``gyroscopic (delta = ...): alpha reduced to alpha_G = ...`` for a certificate whose
+    system has a gyroscopic damping, else ``None``.
+
+    ``alpha_G = alpha - delta min(gamma / beta, gamma_d)`` is the ``alpha`` every criterion
+    takes (docs/theory.md, "Gyroscopic systems"); shown with the nominal figures (the verdict
+    charges their errors).
+    """
+    if not gyroscopic(cert):
+        return None
+    a, b, g, gd, dl = (float(getattr(cert, k)) for k in ("alpha", "beta", "gamma", "gamma_d",
+                                                          "delta"))
+    with_r = [x for x in (g / b if b > 0 else math.inf, gd) if not math.isnan(x)]
+    r = min(with_r) if with_r else math.nan
+    alpha_g = a if r == 0 else a - dl * r
+    return (f"gyroscopic (delta = {fmt(dl)} 1/s): alpha reduced to alpha_G = alpha - delta "
+            f"min(gamma/beta, gamma_d) = {fmt(alpha_g)}")

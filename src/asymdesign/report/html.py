@@ -1,7 +1,8 @@
 """Small self-contained HTML summaries for notebooks (``_repr_html_``).
 
 * :func:`certificate_html` — one :class:`asymdesign.Certificate`: verdict badge and the figures
-  ``alpha, beta, gamma, gamma_d, ratio, margin, admissible_scale, tolerance`` and the reason.
+  ``alpha, beta, gamma, gamma_d, ratio, margin, admissible_scale, tolerance`` and the reason
+  (and ``delta`` with the reduced ``alpha`` for a gyroscopic system).
 * :func:`design_result_html` — a :class:`asymdesign.design.result.DesignResult`: status, optimum,
   the core's re-verified certificate and the exact optimum beside it.
 * :func:`sweep_html` — a sweep result (duck-typed like :class:`asymdesign.sweep.SweepResult`):
@@ -22,7 +23,7 @@ from typing import Any
 import numpy as np
 
 from ..criteria import VERDICTS_BY_STRENGTH, get, names
-from .format import fmt, method_label
+from .format import fmt, gyroscopic, gyroscopic_note, method_label
 
 __all__ = [
     "VERDICT_COLOURS",
@@ -164,6 +165,8 @@ def certificate_html(cert: Any, *, title: str | None = None) -> str:
         ("beta = lambda_min(Kd, M)", cert.beta),
         ("gamma = ||Ka~||_2", cert.gamma),
         ("gamma_d = rho(Kd^-1 Ka)", cert.gamma_d),
+        *([("delta = ||G~||_2", cert.delta), ("gyroscopic", gyroscopic_note(cert))]
+          if gyroscopic(cert) else []),
         ("ratio", cert.ratio),
         ("margin", cert.margin),
         ("admissible_scale", cert.admissible_scale),
@@ -325,8 +328,11 @@ def sweep_html(sweep_result: Any, *, title: str | None = None, max_rows: int = 2
 def _point_rows(sweep_result: Any, parameter: str, values: np.ndarray,
                 verdicts: Mapping[str, np.ndarray], ratios: Mapping[str, np.ndarray],
                 sa: np.ndarray | None, max_rows: int) -> str:
-    figures = {k: _get(sweep_result, k, None) for k in ("alpha", "beta", "gamma", "gamma_d")}
+    figures = {k: _get(sweep_result, k, None) for k in ("alpha", "beta", "gamma", "gamma_d",
+                                                         "delta")}
     figures = {k: np.asarray(v, dtype=float) for k, v in figures.items() if v is not None}
+    if "delta" in figures and not np.any(figures["delta"] > 0):  # shown for gyroscopic sweeps
+        del figures["delta"]
     header = [parameter, *figures]
     for m in verdicts:
         header += [f"ratio {m}", f"verdict {m}"]

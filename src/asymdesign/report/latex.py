@@ -86,7 +86,7 @@ def _matrix(mat: sp.MatrixBase) -> str:
 def _figures(d: Derivation) -> list[str]:
     rows = []
     for name, sym in (("alpha", r"\alpha"), ("beta", r"\beta"), ("gamma", r"\gamma"),
-                      ("gamma_d", r"\gamma_d")):
+                      ("gamma_d", r"\gamma_d"), ("delta", r"\delta")):
         val = getattr(d, name)
         if val is None:
             continue
@@ -105,6 +105,10 @@ def _body(d: Derivation) -> list[str]:
     mats = r",\quad ".join(f"{_NAMES[k]} = {_matrix(getattr(d.system, k))}"
                            for k in ("M", "Kd", "Kp"))
     out = [rf"\[ {mats} \]"]
+    if d.system.gyroscopic:  # beta, gamma_d of D; delta of G (docs/theory.md, "Gyroscopic")
+        parts = r",\quad ".join(f"{k} = {_matrix(getattr(d.system, k))}" for k in ("D", "G"))
+        out += [r"\noindent Gyroscopic damping $K_d = D + G$ ($\beta$, $\gamma_d$ of $D$, "
+                r"$\delta = \|L^{-1} G L^{-T}\|_2$):", rf"\[ {parts} \]"]
     figs = _figures(d)
     if figs:
         out += [r"\begin{align*}", (r" \\" + "\n").join(figs), r"\end{align*}"]
@@ -163,7 +167,8 @@ def derivation_latex(d: Derivation, *, standalone: bool = False) -> str:
 def derivation_latex_inline(d: Derivation) -> str:
     """Compact math-mode summary for Jupyter (``_repr_latex_``)."""
     parts = []
-    for name, sym in (("alpha", r"\alpha"), ("gamma", r"\gamma"), ("gamma_d", r"\gamma_d")):
+    for name, sym in (("alpha", r"\alpha"), ("gamma", r"\gamma"), ("gamma_d", r"\gamma_d"),
+                      ("delta", r"\delta")):
         val = getattr(d, name)
         if val is not None and not isinstance(val, sp.CRootOf):
             parts.append(f"{sym} = {tex(val)}")

@@ -14,13 +14,25 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from .format import degrees, fmt, md_table, method_label, percent, point_text, set_text
+from .format import (
+    degrees,
+    fmt,
+    gyroscopic,
+    gyroscopic_note,
+    md_table,
+    method_label,
+    percent,
+    point_text,
+    set_text,
+)
 
 __all__ = [
     "CRITERIA_HEADER",
     "certify_headline",
     "certify_point_details",
     "certify_point_summary",
+    "comparison_gyroscopic",
+    "criteria_header",
     "criteria_rows",
     "derive_headline",
     "derive_summary",
@@ -64,12 +76,28 @@ def point_label(parameters: Mapping[str, Any], values: Mapping[str, float]) -> s
     return ", ".join(parameters[n].label(v) for n, v in values.items()) or "no parameters"
 
 
-def criteria_rows(comparison: Any) -> list[list[Any]]:
-    """One row per certificate of a comparison, in the columns :data:`CRITERIA_HEADER`."""
+def criteria_header(gyro: bool = False) -> list[str]:
+    """:data:`CRITERIA_HEADER`, with a ``delta`` column after ``gamma_d`` for a gyroscopic
+    system."""
+    if not gyro:
+        return list(CRITERIA_HEADER)
+    k = CRITERIA_HEADER.index("gamma_d") + 1
+    return [*CRITERIA_HEADER[:k], "delta", *CRITERIA_HEADER[k:]]
+
+
+def comparison_gyroscopic(comparison: Any) -> bool:
+    """Whether any certificate of a comparison is of a gyroscopic system (``delta > 0``)."""
+    return any(gyroscopic(c) for c in comparison.certificates.values())
+
+
+def criteria_rows(comparison: Any, gyro: bool | None = None) -> list[list[Any]]:
+    """One row per certificate of a comparison, in the columns of :func:`criteria_header`
+    (``gyro``: with ``delta``; default: when the comparison is gyroscopic)."""
+    gyro = comparison_gyroscopic(comparison) if gyro is None else gyro
     rows = []
     for m, c in comparison.certificates.items():
-        rows.append([m, c.alpha, c.beta, c.gamma, c.gamma_d, c.ratio, c.margin,
-                     c.admissible_scale, c.verdict])
+        rows.append([m, c.alpha, c.beta, c.gamma, c.gamma_d, *([c.delta] if gyro else []),
+                     c.ratio, c.margin, c.admissible_scale, c.verdict])
     return rows
 
 
@@ -88,12 +116,17 @@ def certify_point_summary(label: str, c: Any, lyap: Any) -> list[str]:
             continue
         out.append(f"  {method_label(m)}: {cert.verdict}, ratio {fmt(cert.ratio)}, "
                    f"admissible asymmetry scale {fmt(cert.admissible_scale)}")
+    note = next((n for n in (gyroscopic_note(cert) for cert in c.certificates.values()
+                             if cert.proof is None) if n), None)
+    if note:
+        out.append(f"  note: {note}")
     return out
 
 
 def certify_point_details(label: str, c: Any) -> list[str]:
     """The Markdown table of the certificates at one point."""
-    return [f"At {label}:", "", *md_table(CRITERIA_HEADER, criteria_rows(c)), "",
+    gyro = comparison_gyroscopic(c)
+    return [f"At {label}:", "", *md_table(criteria_header(gyro), criteria_rows(c, gyro)), "",
             f"Exact spectral abscissa {fmt(c.spectral_abscissa)} ({_stable(c.stable)}).", ""]
 
 
@@ -273,7 +306,7 @@ def derive_summary(derivations: Mapping[str, Any]) -> list[str]:
     out = []
     for m, d in derivations.items():
         forms = ", ".join(f"{k} = `{getattr(d, k)}`" for k in ("alpha", "beta", "gamma",
-                                                                "gamma_d")
+                                                                "gamma_d", "delta")
                           if getattr(d, k) is not None)
         out.append(f"{method_label(m)}: {forms or 'no closed form'}")
         for note in d.notes:

@@ -20,7 +20,7 @@ from typing import Any
 from ..criteria import VERDICTS
 from ..exact import Comparison
 from ..sweep import SweepResult
-from .format import columns, degrees, fmt, point_text, set_text
+from .format import columns, degrees, fmt, gyroscopic, gyroscopic_note, point_text, set_text
 
 __all__ = ["WEDGE_ROWS", "comparison_table", "derive_lines", "text_lines"]
 
@@ -85,14 +85,17 @@ def _register_heavy() -> bool:
 # certificates
 # ---------------------------------------------------------------------------------------------
 def comparison_table(comparison: Comparison, selected: str) -> list[str]:
-    """The table of every certificate of a comparison; the ``selected`` method marked ``*``."""
-    header = ["criterion", "alpha", "beta", "gamma", "gamma_d", "ratio", "margin",
-              "adm. scale", "verdict"]
+    """The table of every certificate of a comparison; the ``selected`` method marked ``*``.
+    A gyroscopic system's table has a ``delta`` column after ``gamma_d``."""
+    gyro = any(gyroscopic(c) for c in comparison.certificates.values())
+    header = ["criterion", "alpha", "beta", "gamma", "gamma_d", *(["delta"] if gyro else []),
+              "ratio", "margin", "adm. scale", "verdict"]
     rows = [header]
     for method, c in comparison.certificates.items():
         label = f"{method} *" if method == selected else method
-        rows.append([label, *(fmt(v) for v in (c.alpha, c.beta, c.gamma, c.gamma_d, c.ratio,
-                                                 c.margin, c.admissible_scale)), c.verdict])
+        figures = (c.alpha, c.beta, c.gamma, c.gamma_d, *((c.delta,) if gyro else ()), c.ratio,
+                   c.margin, c.admissible_scale)
+        rows.append([label, *(fmt(v) for v in figures), c.verdict])
     widths = [max(len(r[k]) for r in rows) for k in range(len(header))]
     lines = []
     for r in rows:
@@ -110,10 +113,13 @@ def _comparison_lines(comparison: Comparison, *, file: str, name: str | None = N
     label = f"{name} " if name else ""
     verdict = "stable" if comparison.stable else "not stable"
     which = f"best ({chosen.method})" if requested == "best" else requested
+    notes = [n for n in (gyroscopic_note(c) for c in comparison.certificates.values()
+                         if c.proof is None) if n][:1]
     return [f"system {label}(n = {comparison.n}) from {file}", "",
             *comparison_table(comparison, chosen.method), "",
             f"exact: spectral abscissa {fmt(comparison.spectral_abscissa)} -> {verdict}",
-            f"method {which}: {chosen.verdict} -- {chosen.reason}"]
+            f"method {which}: {chosen.verdict} -- {chosen.reason}",
+            *(f"note: {n}" for n in notes)]
 
 
 # ---------------------------------------------------------------------------------------------
@@ -174,6 +180,8 @@ def _derivation_lines(d: Any) -> list[str]:
     for name in ("alpha", "beta", "gamma", "gamma_d"):
         val = getattr(d, name)
         out.append(f"  {name:<8}= {val if val is not None else 'no closed form'}")
+    if d.delta is not None:  # gyroscopic: beta, gamma_d are those of the symmetric part D
+        out.append(f"  {'delta':<8}= {d.delta}")
     out += [f"  condition: {cond} > 0" for cond in d.conditions]
     out += [f"  note: {note}" for note in d.notes]
     if d.parameter is not None:

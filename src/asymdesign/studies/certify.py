@@ -6,10 +6,10 @@ from typing import Any
 
 from ..files.analyses import AnalysisContext, parse_certify_analysis
 from ..report.markdown import (
-    CRITERIA_HEADER,
     certify_headline,
     certify_point_details,
     certify_point_summary,
+    criteria_header,
     criteria_rows,
     point_label,
 )
@@ -33,6 +33,7 @@ def run_certify(study: Any, a: Any, w: Writer, quiet: bool) -> AnalysisResult:
     from ..exact import compare, lyapunov_check
 
     o = a.options
+    gyro = bool(getattr(study.system, "gyroscopic", False))  # a delta column in the table
     summary, details, data, rows, raw = [], [], [], [], []
     for point in o["points"]:
         system = study.system.at(point)
@@ -41,12 +42,13 @@ def run_certify(study: Any, a: Any, w: Writer, quiet: bool) -> AnalysisResult:
         raw.append(c)
         label = point_label(study.parameters, point)
         summary += certify_point_summary(label, c, lyap)
-        rows += [[*point.values(), *r, c.spectral_abscissa, c.stable] for r in criteria_rows(c)]
+        rows += [[*point.values(), *r, c.spectral_abscissa, c.stable]
+                 for r in criteria_rows(c, gyro)]
         details += certify_point_details(label, c)
         data.append({"at": point, "comparison": c.to_dict(), "lyapunov": lyap.to_dict()})
     names = list(study.parameters)
-    table = w.csv(f"{a.name}.csv", [*names, *CRITERIA_HEADER, "spectral_abscissa", "stable"],
-                  rows)
+    table = w.csv(f"{a.name}.csv", [*names, *criteria_header(gyro), "spectral_abscissa",
+                                    "stable"], rows)
     head = certify_headline([point_label(study.parameters, pt) for pt in o["points"]], raw)
     return AnalysisResult(a.name, a.type, a.title or "certificates at given points",
                           tuple(summary), (table,), (), {"points": data}, details=tuple(details),

@@ -60,7 +60,7 @@ def run_grasp(study: Any, a: Any, w: Writer, quiet: bool) -> AnalysisResult:
     an = run_grasp_study(g_study)
     g, c = an.grasp, an.comparison
     summary = grasp_summary(g_study.name or o["file"], g, c)
-    files = [w.csv(f"{a.name}.csv", CRITERIA_HEADER, criteria_rows(c)),
+    files = [w.csv(f"{a.name}.csv", CRITERIA_HEADER, criteria_rows(c, False)),
              w.csv(f"{a.name}_contacts.csv",
                    ["contact", "dn", "dt", "fn", "ft", "mu", "utilization"],
                    [[s.name, s.dn, s.dt, s.fn, s.ft, s.mu, s.utilization] for s in g.contacts])]
