@@ -105,7 +105,7 @@ def _body(d: Derivation) -> list[str]:
     mats = r",\quad ".join(f"{_NAMES[k]} = {_matrix(getattr(d.system, k))}"
                            for k in ("M", "Kd", "Kp"))
     out = [rf"\[ {mats} \]"]
-    if d.system.gyroscopic:  # beta, gamma_d of D; delta of G (docs/theory.md, "Gyroscopic")
+    if d.system.gyroscopic:  # beta, gamma_d of D; delta of G ("Gyroscopic systems")
         parts = r",\quad ".join(f"{k} = {_matrix(getattr(d.system, k))}" for k in ("D", "G"))
         out += [r"\noindent Gyroscopic damping $K_d = D + G$ ($\beta$, $\gamma_d$ of $D$, "
                 r"$\delta = \|L^{-1} G L^{-T}\|_2$):", rf"\[ {parts} \]"]
