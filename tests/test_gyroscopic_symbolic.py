@@ -270,42 +270,23 @@ def _batch_takes_gyroscopic() -> bool:
     return True
 
 
-def _without_sweep(text: str) -> str:
-    start = text.index('[[analysis]]\ntype = "sweep"')
-    return text[:start] + text[text.index("[[analysis]]", start + 1):]
-
-
-def test_gyroscopic_study_end_to_end(tmp_path, capsys):
-    """derive, certify and loci of the example study (the sweep needs a batch that takes a
-    gyroscopic Kd: test_gyroscopic_example_study_with_sweep)."""
-    path = tmp_path / "gyro.toml"
-    path.write_text(_without_sweep(EXAMPLE.read_text(encoding="utf-8")), encoding="utf-8")
-    out = tmp_path / "out"
-    assert main(["study", str(path), "-o", str(out), "--quiet"]) == 0
-    results = strict_json((out / "results.json").read_text(encoding="utf-8"))
-    by_name = {a["name"]: a for a in results["analyses"]}
-    dw = by_name["closed_forms"]["result"]["derivations"]["damping_weighted"]
-    assert dw["delta"] == "Omega/2"
-    assert dw["admissible"]["intervals"][0][1] == pytest.approx(2.304390176181388)
-    assert dw["exact"]["set"]["intervals"][0][1] == pytest.approx(7.2218268834850)
-    points = by_name["points"]["result"]["points"]
-    assert [p["comparison"]["exact"]["stable"] for p in points] == [True, True, False]
-    assert points[0]["comparison"]["criteria"]["damping_weighted"]["delta"] == 0.5
-    header = (out / "points.csv").read_text(encoding="utf-8").splitlines()[0].split(",")
-    assert header[header.index("gamma_d") + 1] == "delta"
-    report = (out / "report.md").read_text(encoding="utf-8")
-    assert "gyroscopic (delta = 0.5 1/s): alpha reduced to alpha_G" in report
-    assert "| gamma_d | delta |" in report
-    assert "K_d = D + G" in (out / "derivation.tex").read_text(encoding="utf-8")
-    crossings = by_name["whirl"]["result"]["crossings"]
-    assert len(crossings) == 1 and crossings[0][0] < 7.2218 < crossings[0][1]
+def _with_sweep(text: str) -> str:
+    """The example with its commented-out sweep analysis restored."""
+    block = ["[[analysis]]", 'type = "sweep"', 'name = "speed"',
+             'title = "Certificate margins over the spin speed"', "exact = true"]
+    commented = "\n".join("# " + line for line in block)
+    assert commented in text
+    return text.replace(commented, "\n".join(block))
 
 
 @pytest.mark.skipif(not _batch_takes_gyroscopic(),
                     reason="certify_batch does not take a gyroscopic Kd yet (sweeps use it)")
 def test_gyroscopic_example_study_with_sweep(tmp_path):
+    """The example's sweep over the speed (tests/test_study.py runs the example as shipped)."""
+    path = tmp_path / "gyro.toml"
+    path.write_text(_with_sweep(EXAMPLE.read_text(encoding="utf-8")), encoding="utf-8")
     out = tmp_path / "out"
-    assert main(["study", str(EXAMPLE), "-o", str(out), "--quiet"]) == 0
+    assert main(["study", str(path), "-o", str(out), "--quiet"]) == 0
     results = strict_json((out / "results.json").read_text(encoding="utf-8"))
     sweep = next(a for a in results["analyses"] if a["name"] == "speed")["result"]
     assert all(v == 0 for v in sweep["certified_but_unstable"].values())
@@ -313,7 +294,7 @@ def test_gyroscopic_example_study_with_sweep(tmp_path):
 
 def test_derive_cli_of_a_gyroscopic_study(tmp_path, capsys):
     text = EXAMPLE.read_text(encoding="utf-8")
-    body = text[:text.index("[[analysis]]")]
+    body = text[:text.index("\n# Margins")]
     body = body.replace('Omega = { min = 0, max = 12, num = 241, unit = "rad/s", value = 1, '
                         'nonnegative = true }', "Omega = { nonnegative = true }")
     path = tmp_path / "derive.toml"

@@ -25,7 +25,8 @@ from asymdesign.study import (
 from helpers.cli import subprocess_env
 from helpers.paths import EXAMPLES
 
-STUDIES = ("study_two_dof.toml", "study_two_param.toml", "study_grasp.toml")
+STUDIES = ("study_two_dof.toml", "study_two_param.toml", "study_grasp.toml",
+           "study_gyroscopic.toml")
 PNG = b"\x89PNG\r\n\x1a\n"
 
 SMALL = """\
@@ -153,6 +154,29 @@ def test_two_dof_study_limits_and_derivation(example_runs) -> None:
     with open(outdir / "circulatory.csv", encoding="utf-8", newline="") as fh:
         rows = list(csv.DictReader(fh))
     assert len(rows) == 201 and float(rows[-1]["s"]) == 4.0
+
+
+def test_gyroscopic_study(example_runs) -> None:
+    """A speed parameter in a gyroscopic Kd: delta in the closed forms, the tables and the
+    report; the closed-form and exact speed ranges; the whirl crossing at the exact boundary."""
+    _, outdir, _ = example_runs["study_gyroscopic.toml"]
+    results = json.loads((outdir / "results.json").read_text(encoding="utf-8"))
+    by_name = {a["name"]: a for a in results["analyses"]}
+    dw = by_name["closed_forms"]["result"]["derivations"]["damping_weighted"]
+    assert dw["delta"] == "Omega/2"
+    assert dw["admissible"]["intervals"][0][1] == pytest.approx(2.304390176181388)
+    assert dw["exact"]["set"]["intervals"][0][1] == pytest.approx(7.2218268834850)
+    points = by_name["points"]["result"]["points"]
+    assert [p["comparison"]["exact"]["stable"] for p in points] == [True, True, False]
+    assert points[0]["comparison"]["criteria"]["damping_weighted"]["delta"] == 0.5
+    header = (outdir / "points.csv").read_text(encoding="utf-8").splitlines()[0].split(",")
+    assert header[header.index("gamma_d") + 1] == "delta"
+    report = (outdir / "report.md").read_text(encoding="utf-8")
+    assert "gyroscopic (delta = 0.5 1/s): alpha reduced to alpha_G" in report
+    assert "| gamma_d | delta |" in report
+    assert "K_d = D + G" in (outdir / "derivation.tex").read_text(encoding="utf-8")
+    crossings = by_name["whirl"]["result"]["crossings"]
+    assert len(crossings) == 1 and crossings[0][0] < 7.2218 < crossings[0][1]
 
 
 def test_two_param_study_chart_and_design(example_runs) -> None:
