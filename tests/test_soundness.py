@@ -2,7 +2,8 @@
 
 Every certified verdict is checked against the exact spectral abscissa (QZ on the first-order
 pencil). When the floating-point abscissa is within 1e-9 (relative) of zero, it is recomputed
-with 60-digit arithmetic (mpmath) so that a rounding error of the *reference* cannot mask or fake
+with a proved sign (Arb's verified eigenvalue balls; 60-digit mpmath where Arb cannot
+isolate the eigenvalues) so that a rounding error of the *reference* cannot mask or fake
 a failure.
 """
 
@@ -10,6 +11,7 @@ from __future__ import annotations
 
 import math
 
+import flint
 import mpmath
 import numpy as np
 import pytest
@@ -55,11 +57,44 @@ def _mp_abscissa(system: ad.System, dps: int = 60) -> float:
         return float(max(mpmath.re(e) for e in ev))
 
 
+def _arb_abscissa(system: ad.System) -> float | None:
+    """The abscissa with a proved sign, or ``None``: Arb's verified eigenvalue balls of the
+    companion ``[[0, I], [-M^-1 Kp, -M^-1 Kd]]`` (a ball solve, the input floats exact) at 128,
+    256 and 512 bits. A value is returned only once every ball lies strictly on one side of the
+    imaginary axis; its sign is then the exact one (the criteria under test use no Arb)."""
+    n = system.n
+    M, Kd, Kp = (np.asarray(x, dtype=float) for x in (system.M, system.Kd, system.Kp))
+    for prec in (128, 256, 512):
+        with flint.ctx.workprec(prec):
+            try:
+                X = flint.arb_mat(M.tolist()).solve(flint.arb_mat(np.hstack([Kp, Kd]).tolist()))
+            except ZeroDivisionError:
+                continue
+            A = flint.acb_mat(2 * n, 2 * n)
+            for i in range(n):
+                A[i, n + i] = 1
+                for j in range(2 * n):
+                    A[n + i, j] = -X[i, j]
+            try:
+                ev = A.eig()
+            except ValueError:  # not isolated at this precision
+                continue
+            if not all(e.real < 0 or e.real > 0 for e in ev):
+                continue
+            sa = max(float(e.real.mid()) for e in ev)
+            # the midpoint's float keeps the proved sign (never rounds to +-0)
+            return max(sa, 5e-324) if any(e.real > 0 for e in ev) else min(sa, -5e-324)
+    return None
+
+
 def exact_abscissa(system: ad.System) -> float:
     sa = ad.spectral_abscissa(system)
     lam = ad.eigenvalues(system)
     if abs(sa) <= 1e-9 * max(1.0, float(np.max(np.abs(lam)))):
-        sa = _mp_abscissa(system)
+        # near zero: the float abscissa cannot be trusted; Arb proves the sign (fast), and
+        # 60-digit mpmath decides the rare cases Arb cannot isolate (slow: seconds per system)
+        arb = _arb_abscissa(system)
+        sa = _mp_abscissa(system) if arb is None else arb
     return sa
 
 
