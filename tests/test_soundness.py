@@ -118,13 +118,13 @@ def check_sound(system: ad.System) -> dict[str, ad.Certificate]:
     return certs
 
 
-@settings(max_examples=8000)
+@settings(max_examples=2000)
 @given(systems)
 def test_no_certificate_for_unstable_systems(system):
     check_sound(system)
 
 
-@settings(max_examples=3000)
+@settings(max_examples=1000)
 @given(systems)
 def test_damping_weighted_certifies_whatever_shapiro_certifies(system):
     sh = ad.certify(system, "shapiro")

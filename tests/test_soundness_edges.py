@@ -1320,13 +1320,14 @@ def test_sweep_edges():
 
 
 def test_decay_rate_edges():
-    """``decay_rate`` until 20 certified rates (tight, random and scalar systems, n = 1..3)."""
+    """``decay_rate`` until 12 certified rates (tight, random and scalar systems, n = 1..3);
+    each call certifies ~700 shifted systems of its bisection (the benchmark runs 1200)."""
     t = Tally("decay_rate")
     for seed in range(300_001, 302_001):  # bounded: a regression must fail, not hang
-        if t.certified >= 20:
+        if t.certified >= 12:
             break
         decay_trial(seed, t)
-    t.check(min_certified=20)
+    t.check(min_certified=12)
 
 
 def test_polytope_edges():

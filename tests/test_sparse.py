@@ -287,13 +287,17 @@ def test_rightmost_eigenvalues_with_given_shifts_and_tiny_systems():
 
 
 def test_decay_rate_on_a_sparse_system_matches_dense():
-    sparse_rate = ad.decay_rate(friction_chain(300), "damping_weighted", n_grid=4, xtol=1e-3)
-    dense_rate = ad.decay_rate(friction_chain(300, sparse=False), "damping_weighted", n_grid=4,
+    # 250 nodes: n = 500, the smallest size that "auto" sends down the sparse path (the dense
+    # reference dominates the cost; 300 nodes took twice as long)
+    chain = friction_chain(250)
+    assert use_sparse_path(chain)
+    sparse_rate = ad.decay_rate(chain, "damping_weighted", n_grid=4, xtol=1e-3)
+    dense_rate = ad.decay_rate(friction_chain(250, sparse=False), "damping_weighted", n_grid=4,
                                xtol=1e-3)
     assert sparse_rate.certified and dense_rate.certified
     assert sparse_rate.sigma == pytest.approx(dense_rate.sigma, rel=2e-3)
     # the certified rate bounds the exact abscissa
-    assert ad.spectral_abscissa(friction_chain(300).dense()) <= -sparse_rate.sigma
+    assert ad.spectral_abscissa(chain.dense()) <= -sparse_rate.sigma
 
 
 # ---------------------------------------------------------------------------------------------
