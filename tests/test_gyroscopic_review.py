@@ -1,6 +1,6 @@
 """Adversarial review of the gyroscopic class M p'' + (D + G) p' + (Ks + N) p = 0 (abe39db).
 
-(a) Counterexamples (``xfail(strict=True)``, one per finding): each fails today.
+(a) Regression tests of the three findings of the review (each failed before its fix).
 (b) Stress properties that held: a certificate never says "certified" for a system that the
     exact oracle (Routh-Hurwitz in rational arithmetic on the float entries, 2 x 2) proves
     not asymptotically stable.
@@ -71,10 +71,8 @@ def never_wrong(system, stable, paths=("dense", "sparse"), methods=CRITERIA, **k
 
 
 # ======================================================================== (a) findings
-@pytest.mark.xfail(strict=True, reason="finding 1: System(M, Kd, Kp, G=G) certifies fl(Kd + G); "
-                   "the rounding of the sum (here G is absorbed completely) is not charged, "
-                   "although a gyroscopic error of u ||D|| is amplified by d / sqrt(k)")
-def test_finding1_G_apart_absorbed_by_rounding_is_certified_unstable() -> None:
+def test_finding1_G_apart_absorbed_by_rounding_is_not_certified() -> None:
+    """Fixed: the rounding of fl(Kd + G) is recovered (TwoSum) and charged."""
     T = np.array([[1.0, 0.5], [0.0, 1.0]])
     TT = T.T @ T
     d, k, g = 1e10, 1.0, -4e-7          # g below half an ulp of Kd[0, 1] = 5e9
@@ -89,25 +87,22 @@ def test_finding1_G_apart_absorbed_by_rounding_is_certified_unstable() -> None:
         assert not ad.certify(s, method=method).certified, method
 
 
-@pytest.mark.xfail(strict=True, reason="finding 2: Certificate.admissible_scale = 1/ratio is "
-                   "not the certified scale of Ka for a gyroscopic system (alpha_G = alpha - "
-                   "delta r shrinks as Ka grows); at 0.95 t* the system is unstable")
 def test_finding2_admissible_scale_of_gyroscopic_system() -> None:
+    """Fixed: t* solves q^2 t^2 + delta r t = alpha (alpha_G shrinks as Ka grows)."""
     M, Kd = np.eye(2), np.eye(2) - J     # D = I, G = -J (delta = 1)
     s = ad.System(M, Kd, np.eye(2) + 0.5 * J)
     for method in CRITERIA:
         c = ad.certify(s, method=method)
         assert c.certified
-        t = 0.95 * c.admissible_scale    # documented: "Ka scaled by any |t| < t* stays certified"
-        scaled = ad.System(M, Kd, np.eye(2) + t * 0.5 * J)
-        assert not float_stable(M, Kd, scaled.Kp)   # oracle: unstable (abscissa ~ +0.02)
-        assert ad.certify(scaled, method=method).certified, (method, c.admissible_scale)
+        assert c.admissible_scale == pytest.approx((np.sqrt(5) - 1) / 2 / 0.5, rel=1e-9)
+        inside = ad.System(M, Kd, np.eye(2) + 0.95 * c.admissible_scale * 0.5 * J)
+        assert float_stable(M, Kd, inside.Kp) and ad.certify(inside, method=method).certified
+        beyond = ad.System(M, Kd, np.eye(2) + 1.05 * c.admissible_scale * 0.5 * J)
+        assert not ad.certify(beyond, method=method).certified
 
 
-@pytest.mark.xfail(strict=True, reason="finding 3: design.convex.max_asymmetry (max_parameter) "
-                   "solves the G-free conic program: its 'optimal' criterion scale 2.0 lies "
-                   "beyond the exact stability boundary 1.236 (only certified_x is re-certified)")
-def test_finding3_max_asymmetry_ignores_gyroscopic_part() -> None:
+def test_finding3_max_asymmetry_includes_the_gyroscopic_part() -> None:
+    """Fixed on main by the conic form s^2 + delta s < alpha."""
     from asymdesign.design.convex import max_asymmetry
 
     s = ad.System(np.eye(2), np.eye(2) - J, np.eye(2) + 0.5 * J)

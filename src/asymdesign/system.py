@@ -140,16 +140,32 @@ def _check_gyroscopic(G: np.ndarray | sp.csr_matrix, rtol: float) -> None:
 
 
 def _add_gyroscopic(Kd: np.ndarray | sp.csr_matrix, G: np.ndarray | sp.csr_matrix):
-    """``fl(Kd + G)``, the damping matrix of the system (``ModelError`` when it overflows)."""
-    out = Kd + G
-    data = out.data if sp.issparse(out) else out
+    """``S = fl(Kd + G)``, the damping matrix of the system, and its rounding ``E`` with
+    ``Kd + G = S + E`` exactly (Knuth's TwoSum, exact in IEEE arithmetic with round to nearest
+    unless an intermediate overflows; ``None`` when the sum was exact). ``ModelError`` when the
+    sum overflows."""
+    S = Kd + G
+    data = S.data if sp.issparse(S) else S
     if not np.all(np.isfinite(data)):
         raise ModelError("Kd + G overflows the float64 range")
-    if sp.issparse(out):
-        return sp.csr_matrix(out)
-    out = np.array(out, dtype=np.float64)
-    out.setflags(write=False)
-    return out
+    with np.errstate(all="ignore"):
+        bb = S - Kd
+        E = (Kd - (S - bb)) + (G - bb)
+    if sp.issparse(S):
+        S, E = sp.csr_matrix(S), sp.csr_matrix(E)
+        E.eliminate_zeros()
+        has_error = bool(E.nnz)
+        finite = np.all(np.isfinite(E.data))
+    else:
+        S, E = np.array(S, dtype=np.float64), np.array(E, dtype=np.float64)
+        S.setflags(write=False)
+        E.setflags(write=False)
+        has_error = bool(np.any(E))
+        finite = np.all(np.isfinite(E))
+    if not finite:
+        raise ModelError("Kd + G: the rounding of the sum is not representable (entries near "
+                         "the float64 limit)")
+    return S, (E if has_error else None)
 
 
 def _half_sum(A, B):
@@ -296,7 +312,9 @@ class System:
     G : array_like or scipy.sparse matrix, shape (n, n), optional
         A gyroscopic matrix given apart (skew-symmetric to ``symmetry_rtol`` relative to
         ``max|G|``); the damping matrix of the system is then ``fl(Kd + G)``, and
-        :meth:`entered` returns that sum for ``"Kd"``.
+        :meth:`entered` returns that sum for ``"Kd"``. Its rounding is kept
+        (:attr:`damping_rounding`) and charged by every certificate, so that they speak of
+        ``Kd + G`` exactly.
     name : str, optional
         A label carried into reports.
     symmetry_rtol : float
@@ -345,8 +363,12 @@ class System:
             mats = {k: (m if sp.issparse(m) else sp.csr_matrix(m)) for k, m in mats.items()}
         if "G" in mats:
             _check_gyroscopic(mats["G"], symmetry_rtol)
-            mats["Kd"] = _add_gyroscopic(mats["Kd"], mats.pop("G"))
+            mats["Kd"], sum_error = _add_gyroscopic(mats["Kd"], mats.pop("G"))
+        else:
+            sum_error = None
         cache: dict[str, Any] = {}
+        if sum_error is not None:
+            cache["damping_rounding"] = sum_error
         mats["M"] = self._store_symmetric(cache, "M", mats["M"], symmetry_rtol)
         entered_kd = mats["Kd"]
         if _skew_ratio(entered_kd) <= symmetry_rtol:
@@ -463,6 +485,15 @@ class System:
         return {key: self._cache[f"removed_skew_{key}"] for key in ("M", "Kd")
                 if f"removed_skew_{key}" in self._cache}
 
+    @property
+    def damping_rounding(self):
+        """The rounding ``E`` of the damping when ``G`` was given apart: ``Kd + G = fl(Kd + G)
+        + E`` exactly (TwoSum), ``None`` when the sum was exact or no ``G`` was given. The
+        criteria charge it as an input error (symmetric and gyroscopic, each of 2-norm at most
+        ``max(||E||_1, ||E||_inf)``), the Lyapunov proof componentwise; an eigenvalue enclosure
+        leaves such a system undecided (docs/theory.md, "Gyroscopic systems")."""
+        return self._cache.get("damping_rounding")
+
     def entered(self, key: str):
         """``M``, ``Kd`` or ``Kp`` as entered (before ``M`` and ``Kd`` were symmetrized)."""
         stored = {"M": self._M, "Kd": self._Kd, "Kp": self._Kp}[key]
@@ -522,7 +553,22 @@ class System:
         args = {"M": self.entered("M"), "Kd": self.entered("Kd"), "Kp": self._Kp,
                 "name": self.name}
         args.update(changes)
-        return System(args["M"], args["Kd"], args["Kp"], name=args["name"])
+        out = System(args["M"], args["Kd"], args["Kp"], name=args["name"])
+        if "Kd" not in changes:
+            out._carry_damping_rounding(self, dense=False)
+        return out
+
+    def _carry_damping_rounding(self, source: System, *, dense: bool) -> None:
+        """Keep ``source``'s :attr:`damping_rounding` on this system of the same damping."""
+        E = source.damping_rounding
+        if E is not None:
+            self._cache["damping_rounding"] = _readonly(as_dense(E)) if dense else E
+
+    def _refuse_damping_rounding(self, what: str) -> None:
+        if self.damping_rounding is not None:
+            raise ModelError(f"{what}: the damping Kd + G was rounded on input "
+                             "(System.damping_rounding), which this transformation cannot "
+                             "carry; pass the damping whole (Kd = D + G) instead")
 
     def congruence(self, T: Any) -> System:
         """The system in coordinates ``p = T q``, premultiplied by ``T^T``: ``T^T X T`` each.
@@ -531,6 +577,7 @@ class System:
         (docs/theory.md, "The problem").
         ``Ks`` and ``Ka`` are transformed separately, so a symmetric ``Kp`` stays symmetric.
         """
+        self._refuse_damping_rounding("congruence")
         T = as_dense(_as_matrix("T", T))
         if T.shape != (self._n, self._n):
             raise ModelError(f"T has shape {T.shape}, expected {(self._n, self._n)}")
@@ -558,6 +605,7 @@ class System:
         ``Kd - 2 sigma M`` is not positive semidefinite. A gyroscopic ``G`` moves
         ``-sigma G`` into the skew part of the stiffness.
         """
+        self._refuse_damping_rounding("shifted")
         s = float(sigma)
         M, Kd = self.entered("M"), self.entered("Kd")
         return System(M, Kd - 2.0 * s * M, self._Kp - s * Kd + (s * s) * M, name=self.name)
@@ -566,8 +614,10 @@ class System:
         """This system with dense matrices (itself when already dense)."""
         if not self._sparse:
             return self
-        return System(as_dense(self.entered("M")), as_dense(self.entered("Kd")),
-                      as_dense(self._Kp), name=self.name)
+        out = System(as_dense(self.entered("M")), as_dense(self.entered("Kd")),
+                     as_dense(self._Kp), name=self.name)
+        out._carry_damping_rounding(self, dense=True)
+        return out
 
     # ------------------------------------------------------------------ first-order form
     def to_state_space(self, *, output: str = "A", whiten: bool = False) -> Any:

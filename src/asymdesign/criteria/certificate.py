@@ -30,6 +30,7 @@ from .registry import (
     criterion_interval,
     decide,
     get,
+    gyroscopic_admissible_scale,
     get_proof,
     names,
     proof_names,
@@ -76,7 +77,10 @@ class Certificate:
         or ``alpha``/``beta`` indistinguishable from 0.
     admissible_scale : float
         ``t* = 1/ratio``: ``Ka`` scaled by any ``|t| < t*`` stays certified (``inf`` for
-        ``Ka = 0``, ``0`` when not applicable). Near ``t*`` the verdict is inconclusive.
+        ``Ka = 0``, ``0`` when not applicable). Near ``t*`` the verdict is inconclusive. For a
+        gyroscopic system (``delta > 0``) ``t*`` solves ``q^2 t^2 + delta r t = alpha``
+        (:func:`~asymdesign.criteria.registry.gyroscopic_admissible_scale`; ``nan`` when the
+        criterion fails with ``alpha - delta r <= 0``).
     tolerance : float
         Relative half-width of the band actually used (at least ``rtol``).
     reason : str
@@ -172,6 +176,12 @@ def certificate_from_invariants(inv: Invariants, method: str | Criterion,
         ratio, lo, hi, margin = criterion_interval(criterion, *args)
         v = decide(np.float64(inv.alpha), inv.err_alpha, ratio, lo, hi, margin, rtol)
     ratio, band, hi = float(v["ratio"]), float(v["tolerance"]), float(hi)
+    scale = float(v["admissible_scale"])
+    if inv.delta > 0.0:  # alpha - delta r shrinks as the circulatory part grows
+        with np.errstate(all="ignore"):
+            scale = float(gyroscopic_admissible_scale(
+                np.float64(inv.alpha), np.float64(inv.beta), np.float64(inv.gamma),
+                np.float64(inv.gamma_d), np.float64(inv.delta), np.float64(ratio)))
     certified, refuted = bool(v["certified"]), bool(v["refuted"])
     name = criterion.condition
     if certified:
@@ -186,8 +196,7 @@ def certificate_from_invariants(inv: Invariants, method: str | Criterion,
     return Certificate(method, **figures, margin=float(v["margin"]), ratio=ratio,
                        certified=certified, applicable=True,
                        inconclusive=bool(v["inconclusive"]),
-                       admissible_scale=float(v["admissible_scale"]), tolerance=band,
-                       reason=reason)
+                       admissible_scale=scale, tolerance=band, reason=reason)
 
 
 def certificates(system: System, *, rtol: float = DEFAULT_RTOL,

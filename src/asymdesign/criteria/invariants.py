@@ -69,6 +69,7 @@ __all__ = [
     "semidefinite_damping",
     "unscale_invariants",
     "use_sparse_path",
+    "with_damping_rounding",
 ]
 
 #: Linear-algebra paths of the certificate figures (``path=`` of :func:`invariants`).
@@ -176,6 +177,23 @@ class InputUncertainty:
         return asdict(self)
 
 
+def with_damping_rounding(system: System,
+                          input_error: InputUncertainty | None) -> InputUncertainty | None:
+    """``input_error`` plus the rounding ``E`` of a damping given as ``Kd`` and ``G`` apart
+    (:attr:`System.damping_rounding`): its symmetric and its skew part each have 2-norm at
+    most ``||E||_2 <= sqrt(||E||_1 ||E||_inf) <= max(||E||_1, ||E||_inf)``, charged as a
+    symmetric damping error and a gyroscopic error (the norms rounded up by ``2 n eps``)."""
+    E = system.damping_rounding
+    if E is None:
+        return input_error
+    if sp.issparse(E):
+        norm = max(one_norm_sparse(E), one_norm_sparse(sp.csr_matrix(E.T)))
+    else:
+        norm = float(max(one_norm(E), one_norm(E.T)))
+    bound = norm * (1.0 + 2.0 * system.n * EPS)
+    return (input_error or InputUncertainty()) + InputUncertainty(Kd=bound, G=bound)
+
+
 def use_sparse_path(system: System, path: str = "auto", solver: str | None = None) -> bool:
     """Whether the figures of ``system`` are computed on the sparse path.
 
@@ -225,6 +243,7 @@ def invariants(system: System, input_error: InputUncertainty | None = None, *,
     ``gamma_d + err_gamma_d`` proven upper bounds; unproved levels give infinite errors.
     """
     path = renamed_keyword("invariants", "solver", "path", solver, path)
+    input_error = with_damping_rounding(system, input_error)
     if use_sparse_path(system, path):
         return _sparse_invariants(system, input_error)
     system = system.dense()
@@ -533,15 +552,15 @@ def _sparse_invariants(system: System, input_error: InputUncertainty | None) -> 
 
 
 def _sparse_gyroscopic(inv: Invariants, g_norm: float, m_inv: float) -> Invariants:
-    """``delta`` on the sparse path: the interval ``[0, ||G||_1 ||M^{-1}||_2]``
+    """``delta`` on the sparse path: the proved upper bound ``||G||_1 ||M^{-1}||_2``
     (``||L^{-1} G L^{-T}||_2 <= ||G||_2 ||M^{-1}||_2`` and ``||G||_2 <= ||G||_1`` for a skew
     ``G``, which with the formation error of ``G = fl((Kd - Kd^T)/2)`` gives the factor
-    ``1 + u (1 + u)``), reported as its midpoint and half-width."""
+    ``1 + u (1 + u)``). The sparse path's criteria are evaluated with this bound in place of
+    ``delta`` (error 0): its ratio, margin and admissible scale are never optimistic."""
     bound = g_norm * m_inv * (1.0 + _FORMATION) * (1.0 + 4.0 * EPS)
     if not math.isfinite(bound):
         return replace(inv, delta=0.0, err_delta=math.inf)
-    half = bound * 0.5
-    return replace(inv, delta=half, err_delta=half * (1.0 + 2.0 * EPS))
+    return replace(inv, delta=bound, err_delta=0.0)
 
 
 _SPARSE_SAFE_MIN = 2.0 ** -960  # asymdesign.sparse refuses entries below this in its proofs

@@ -345,6 +345,26 @@ def criterion_interval(criterion: Criterion, a: Any, da: Any, b: Any, db: Any, g
     return criterion.interval(a, da, b, db, g, dg, gd, dgd)
 
 
+def gyroscopic_admissible_scale(alpha: Any, beta: Any, gamma: Any, gamma_d: Any, delta: Any,
+                                ratio: Any) -> Any:
+    """The scale ``t*`` of the circulatory part up to which a criterion holds for a gyroscopic
+    system (nominal figures, like ``1/ratio`` without one).
+
+    Scaling ``N`` by ``t`` scales ``gamma``, ``gamma_d`` and ``r = min(gamma/beta, gamma_d)``
+    by ``t``; a criterion ``q / sqrt(alpha - delta r) < 1`` (``q`` its own bound, ``q^2 =
+    ratio^2 (alpha - delta r)``) then holds iff ``q^2 t^2 + delta r t - alpha < 0``, i.e.
+    ``t < t* = 2 alpha / (delta r + sqrt(delta^2 r^2 + 4 alpha q^2))``. ``nan`` where the
+    criterion already fails at ``t = 1`` with ``alpha - delta r <= 0`` (no ``q`` to scale).
+    Arrays or scalars, under ``np.errstate(all="ignore")``."""
+    r = np.minimum(np.where(beta > 0.0, gamma / beta, np.inf), gamma_d)
+    r = np.where(np.isfinite(r), r, np.nan)
+    alpha_g = alpha - delta * r
+    q2 = np.where((alpha_g > 0.0) & np.isfinite(ratio), ratio * ratio * alpha_g, np.nan)
+    dr = delta * r
+    t = 2.0 * alpha / (dr + np.sqrt(dr * dr + 4.0 * alpha * q2))
+    return np.where(q2 == 0.0, np.inf, t)
+
+
 def decide(alpha: Any, err_alpha: Any, ratio: Any, lo: Any, hi: Any, margin: Any,
            rtol: float) -> dict[str, np.ndarray]:
     """The verdict rule shared by every criterion and every path (arrays).

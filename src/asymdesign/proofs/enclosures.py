@@ -588,6 +588,11 @@ def _run(system: System, rtol: float, input_error: Any = None) -> Enclosure:
         raise ModelError("method: the enclosure takes the matrices exactly and cannot charge "
                          "an input error (use method='lyapunov' or a criterion)")
     entered = enclosure(system, time_budget=ENCLOSURE_TIME_BUDGET)
+    if system.damping_rounding is not None and entered.stable is not None:
+        # the balls enclose the spectrum of fl(Kd + G), not of Kd + G as entered
+        return replace(entered, stable=None, reason=(
+            f"{entered.reason}, but for the rounded damping fl(Kd + G) "
+            "(System.damping_rounding), not for Kd + G as entered: undecided"))
     if not system.removed_skew:
         return entered
     # M or Kd were symmetrized on input: a certificate speaks of the entered *and* the stored

@@ -454,6 +454,8 @@ def lyapunov_proof(system: System, *, rtol: float = 0.0, max_n: int = LYAPUNOV_M
     E_Kd, E_Kp = componentwise_errors(input_error, system.n)
     E_M, S_Kd = symmetrization_errors(system)
     E_Kd = _add_up(E_Kd, S_Kd)
+    if system.damping_rounding is not None:  # Kd + G = fl(Kd + G) + E exactly: |E| bounds it
+        E_Kd = _add_up(E_Kd, np.abs(as_dense(system.damping_rounding)))
     proof = prove_lyapunov(M, Kd, Kp, np.asarray(X, dtype=np.float64), rtol=rtol, E_Kd=E_Kd,
                            E_Kp=E_Kp, E_M=E_M)
     return replace(proof, seconds=time.perf_counter() - t0)
