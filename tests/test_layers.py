@@ -37,7 +37,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("exact", "batch", "stacked", "rational", "proofs"),
     ("symbolic", "plot", "examples"),
     ("sweep", "design"),
-    ("grasp",),
+    ("grasp", "rotor"),
     ("report", "html"),
     ("studies",),
     # the command, the package and the facades that keep old import paths working
