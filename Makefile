@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: demo test lint bench bench-all clean
+.PHONY: demo test test-rotor lint bench bench-all clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -18,6 +18,12 @@ demo: $(STAMP)
 # one pytest-xdist worker per core; conftest.py pins BLAS to one thread per worker
 test: $(STAMP)
 	$(BIN)/python -m pytest -q -n auto
+
+# the ROSS cross-checks of tests/test_rotor.py (skipped by `make test` without ROSS): the rotor
+# extra is about 1 GB installed (ROSS pulls numba, pandas, pyarrow, CoolProp, ...)
+test-rotor: $(STAMP)
+	$(BIN)/python -m pip install --quiet -e '.[rotor]'
+	$(BIN)/python -m pytest -q tests/test_rotor.py
 
 lint: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks
