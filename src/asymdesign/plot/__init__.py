@@ -13,6 +13,8 @@
 * :func:`plot_wedge_margins` / :func:`wedge_margins`: the wedge grasp study
   (:func:`asymdesign.grasp.wedge.wedge_study`); :func:`plot_wedge` is its deprecated alias that
   returns the Figure.
+* :func:`plot_stability_map`: log decrements of a rotor's lowest modes over speed, the threshold
+  speed marked (:func:`asymdesign.rotor.stability_map`).
 * :func:`save`: write a figure as PNG, SVG or PDF, chosen by the file's extension.
 
 Conventions
@@ -49,6 +51,7 @@ from .common import BUG_LABEL, VERDICTS, save
 from .hierarchy import plot_hierarchy
 from .loci import plot_eigenvalue_loci
 from .margin import boundary_positions, plot_boundary, plot_margin, plot_sweep_margin
+from .rotor import plot_stability_map
 from .stability import plot_stability_chart, plot_sweep_stability_chart
 from .wedge import plot_wedge, plot_wedge_margins, wedge_margins
 
@@ -61,6 +64,7 @@ __all__ = [
     "plot_hierarchy",
     "plot_margin",
     "plot_stability_chart",
+    "plot_stability_map",
     "plot_sweep_margin",
     "plot_sweep_stability_chart",
     "plot_wedge",

@@ -567,7 +567,8 @@ class StabilityMap:
         rad/s.
     frequencies, log_dec : ndarray, shape (k, m)
         Damped frequency (rad/s) and log decrement of the ``m`` lowest modes at each speed
-        (modes sorted by frequency at each speed; ``nan`` where a speed has fewer modes).
+        (the lowest at the first speed, then each followed by its nearest eigenvalue, see
+        :func:`_tracked`; ``nan`` where a speed has fewer modes).
     whirl : tuple of tuple of str
         Per speed, per mode.
     abscissa : ndarray, shape (k,)
@@ -593,6 +594,23 @@ class StabilityMap:
                 "threshold": None if self.threshold is None else self.threshold.to_dict()}
 
 
+def _tracked(modes: Sequence[Mode], prev: np.ndarray | None, m: int) -> list[Mode]:
+    """The ``m`` lowest modes, ordered to follow ``prev`` (the eigenvalues of the previous
+    speed): among the ``2 m`` lowest, the assignment of least total eigenvalue distance
+    (:func:`scipy.optimize.linear_sum_assignment`), so that a line of the map is one mode even
+    where two frequencies cross."""
+    if prev is None or not len(modes):
+        return list(modes[:m])
+    from scipy.optimize import linear_sum_assignment
+
+    cand = list(modes[: 2 * m])
+    z = np.array([md.eigenvalue for md in cand])
+    cost = np.abs(prev[:, None] - z[None, :])
+    rows, cols = linear_sum_assignment(cost)
+    order = [cand[c] for _, c in sorted(zip(rows, cols, strict=True))]
+    return order[:m]
+
+
 def stability_map(model: RotorModel, speeds: Any, *, n_modes: int = 6,
                   threshold: ThresholdSpeed | None = None) -> StabilityMap:
     """:func:`modal` at each speed: the ``n_modes`` lowest modes' frequencies, log decrements
@@ -605,9 +623,11 @@ def stability_map(model: RotorModel, speeds: Any, *, n_modes: int = 6,
     k, m = sp.size, int(n_modes)
     freq, ld = np.full((k, m), np.nan), np.full((k, m), np.nan)
     whirl, absc = [], np.empty(k)
+    prev: np.ndarray | None = None
     for i, w in enumerate(sp):
         res = modal(model, float(w))
-        modes = res.modes[:m]
+        modes = _tracked(res.modes, prev, m)
+        prev = np.array([md.eigenvalue for md in modes])
         freq[i, : len(modes)] = [md.damped_frequency for md in modes]
         ld[i, : len(modes)] = [md.log_dec for md in modes]
         whirl.append(tuple(md.whirl for md in modes))
