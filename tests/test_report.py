@@ -107,7 +107,8 @@ def test_analysis_registry() -> None:
     from asymdesign import studies
 
     assert studies.ANALYSIS_TYPES == study.ANALYSIS_TYPES
-    assert studies.ANALYSIS_TYPES == ("certify", "sweep", "derive", "design", "grasp", "loci")
+    assert studies.ANALYSIS_TYPES == ("certify", "sweep", "derive", "design", "grasp", "loci",
+                                      "rotor")
     assert set(studies.RUNNERS) == set(studies.ANALYSIS_TYPES)
     assert study.run_study is studies.run_study
     assert study.StudyResult is studies.StudyResult

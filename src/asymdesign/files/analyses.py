@@ -6,8 +6,8 @@ by :func:`asymdesign.files.parse_header`) and a list of analyses. This module va
 parameters (:func:`parse_study_parameters`), the keys every analysis shares
 (:func:`analysis_entries`: ``type``, ``name``, ``title``) and each analysis type's own keys, one
 parser per type (:data:`ANALYSIS_PARSERS`): ``certify``, ``sweep``, ``loci``, ``derive``,
-``design`` and ``grasp``. The parsers return plain validated data; :mod:`asymdesign.studies.load`
-builds the systems and studies from it.
+``design``, ``grasp`` and ``rotor``. The parsers return plain validated data;
+:mod:`asymdesign.studies.load` builds the systems and studies from it.
 
 Messages: ``"analysis[k].<key> (line N): <why>"``, the line found inside the k-th
 ``[[analysis]]`` block (:meth:`asymdesign.files.Located.block`).
@@ -56,12 +56,13 @@ __all__ = [
     "parse_design_analysis",
     "parse_grasp_analysis",
     "parse_loci_analysis",
+    "parse_rotor_analysis",
     "parse_study_parameters",
     "parse_sweep_analysis",
 ]
 
 #: Analysis types of ``[[analysis]]`` tables, in the order of the schema.
-ANALYSIS_TYPES = ("certify", "sweep", "derive", "design", "grasp", "loci")
+ANALYSIS_TYPES = ("certify", "sweep", "derive", "design", "grasp", "loci", "rotor")
 #: Top-level keys of a study file.
 STUDY_KEYS = ("name", "description", "parameters", "system", "analysis")
 #: Keys of a study parameter (with the deprecated range spellings ``start`` and ``stop``).
@@ -78,6 +79,8 @@ ANALYSIS_KEYS: dict[str, tuple[str, ...]] = {
     "design": (*DESIGN_KEYS, "fixed"),
     "grasp": ("wedge", "file", "n", "phi_max_deg", "preload"),
     "loci": ("parameter", "fixed", "num"),
+    "rotor": ("ross", "jeffcott", "speeds", "modes", "speed", "node", "q_max", "n_grid",
+              "rtol", "proof", "proof_time_budget"),
 }
 #: Analysis types that need a ``[system]``.
 NEEDS_SYSTEM = ("certify", "sweep", "derive", "design", "loci")
@@ -592,4 +595,79 @@ def _preload(ctx: AnalysisContext, spec: Any, kinds: Sequence[str], *,
         out["phi_deg"] = phi
     elif "phi_deg" in spec:
         raise err("phi_deg", "only for the wedge study")
+    return out
+
+
+_JEFFCOTT = ("m", "k", "c_ext", "c_int")
+
+
+def parse_rotor_analysis(ctx: AnalysisContext, *, examples: Sequence[str]) -> dict[str, Any]:
+    """A rotor analysis: the model (``ross = "<example>"``, one of ``examples``, or
+    ``jeffcott = { m, k, c_ext, c_int }``), the speed range ``speeds = { min, max, num }``
+    (rad/s: the stability map and the threshold speed), ``modes`` (of the map), and the
+    ``speed`` (rad/s) of the modal table and of the cross-coupling threshold at ``node``
+    (with ``q_max``, ``n_grid``, ``rtol``, ``proof``, ``proof_time_budget``)."""
+    e, base = ctx.entry, ctx.base
+    if ("ross" in e) == ("jeffcott" in e):
+        raise ctx.err(None, "give exactly one model: ross = \"rotor_example_with_damping\" (a "
+                      "ROSS example) or jeffcott = { m = 1, k = 100, c_ext = 0.2, c_int = 0.1 }")
+    out: dict[str, Any] = {"ross": None, "jeffcott": None}
+    if "ross" in e:
+        if e["ross"] not in examples:
+            raise ctx.err("ross", f"must be one of {', '.join(examples)} (got {e['ross']!r})")
+        out["ross"] = e["ross"]
+    else:
+        spec = e["jeffcott"]
+        if not isinstance(spec, dict):
+            raise ctx.err("jeffcott", f"must be a table {{ m = .., k = .. }} (got "
+                          f"{type_name(spec)})")
+        vals = {}
+        for key, raw in spec.items():
+            where = f"{base}.jeffcott.{key}"
+            if key not in _JEFFCOTT:
+                raise ctx.loc.error(where, f"unknown key (allowed: {', '.join(_JEFFCOTT)})",
+                                    "jeffcott", "analysis")
+            _, x = real(ctx.loc, raw, where, "jeffcott", "analysis")
+            if x < 0 or (x == 0 and key in ("m", "k")):
+                raise ctx.loc.error(where, f"must be {'positive' if key in ('m', 'k') else '>= 0'}"
+                                    f" (got {format_number(x)})", "jeffcott", "analysis")
+            vals[key] = x
+        out["jeffcott"] = vals
+    if "speeds" not in e or not isinstance(e["speeds"], dict):
+        raise ctx.err("speeds" if "speeds" in e else None,
+                      "give speeds = { min = 0, max = 1000, num = 21 } (rad/s)")
+    rng = parse_range(ctx.loc, e["speeds"], f"{base}.speeds", "speeds", "analysis",
+                      default_num=21, exclusive=True)
+    if rng is None or rng.min < 0 or rng.num < 2:
+        raise ctx.err("speeds", "needs min >= 0, max > min and num >= 2 (rad/s)")
+    out["speeds"] = (float(rng.min), float(rng.max), int(rng.num))
+    out["modes"] = integer(ctx.loc, e.get("modes", 6), f"{base}.modes", "modes", "analysis", 1)
+    out["speed"] = None
+    if "speed" in e:
+        out["speed"] = ctx.real("speed")
+        if out["speed"] < 0:
+            raise ctx.err("speed", f"must be >= 0 rad/s (got {format_number(out['speed'])})")
+    out["node"] = None
+    if "node" in e:
+        out["node"] = integer(ctx.loc, e["node"], f"{base}.node", "node", "analysis", 0)
+        if out["speed"] is None:
+            raise ctx.err("node", "the cross-coupling threshold needs the speed: give speed")
+    out["q_max"] = None
+    if "q_max" in e:
+        out["q_max"] = ctx.real("q_max")
+        if out["q_max"] <= 0:
+            raise ctx.err("q_max", f"must be positive (got {format_number(out['q_max'])})")
+    out["n_grid"] = integer(ctx.loc, e.get("n_grid", 21), f"{base}.n_grid", "n_grid",
+                            "analysis", 2)
+    out["rtol"] = 1e-6
+    if "rtol" in e:
+        out["rtol"] = ctx.real("rtol")
+        if not 0 < out["rtol"] < 0.5:
+            raise ctx.err("rtol", f"must be in (0, 0.5) (got {format_number(out['rtol'])})")
+    out["proof"] = boolean(ctx.loc, e.get("proof", True), f"{base}.proof", "proof", "analysis")
+    out["proof_time_budget"] = None
+    if "proof_time_budget" in e:
+        out["proof_time_budget"] = ctx.real("proof_time_budget")
+        if out["proof_time_budget"] <= 0:
+            raise ctx.err("proof_time_budget", "must be positive (seconds)")
     return out

@@ -1,7 +1,8 @@
 """Study runs: one module per analysis type, a registry, the runner and the writer.
 
 * :mod:`asymdesign.studies.registry` — analysis type -> runner (:func:`register`).
-* :mod:`asymdesign.studies.certify`, ``sweep``, ``derive``, ``design``, ``grasp``, ``loci`` — one
+* :mod:`asymdesign.studies.certify`, ``sweep``, ``derive``, ``design``, ``grasp``, ``loci``,
+  ``rotor`` — one
   module per analysis type; each registers its runner when imported (below, in the order of the
   schema). Adding an analysis type is one new module (and its import here).
 * :mod:`asymdesign.studies.runner` — :func:`run_study`: every analysis in order, then
@@ -15,7 +16,7 @@ is parsed by :func:`asymdesign.studies.load.load_study_file`.
 
 # isort: off
 # importing each analysis module registers its runner; this order is the schema's
-from . import certify, sweep, derive, design, grasp, loci  # noqa: F401
+from . import certify, sweep, derive, design, grasp, loci, rotor  # noqa: F401
 # isort: on
 from .registry import RUNNERS, analysis_types, register
 from .result import AnalysisResult, StudyResult
