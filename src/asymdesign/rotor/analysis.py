@@ -143,8 +143,8 @@ class ModalResult:
                 "n_real": self.n_real, "modes": [m.to_dict() for m in self.modes]}
 
 
-def _whirls(system: System, lam: np.ndarray, pairs: Sequence[tuple[int, int]]
-            ) -> list[tuple[str, float]]:
+def _whirls(system: System, lam: np.ndarray, pairs: Sequence[tuple[int, int]],
+            slopes: Sequence[tuple[int, int]] = ()) -> list[tuple[str, float]]:
     """Whirl direction and forward fraction of each eigenvalue of ``lam`` (``Im > 0``), from the
     right eigenvectors of the first-order pencil (matched to ``lam`` by the nearest eigenvalue).
 
@@ -152,38 +152,56 @@ def _whirls(system: System, lam: np.ndarray, pairs: Sequence[tuple[int, int]]
     and ``|v_x - i v_y|`` are the radii of its forward (``x`` toward ``y``) and backward
     circular components, and the node whirls forward iff ``Im(conj(v_x) v_y) < 0`` (ROSS's
     ``kappa > 0``). The mode is forward (backward) when every node whose orbit is at least
-    ``1e-3`` of the largest one whirls forward (backward), mixed otherwise.
+    ``1e-3`` of the largest one whirls forward (backward), mixed otherwise. A mode without
+    displacement (a pure tilt of a rigid rotor) is judged by the slopes ``(v_beta, -v_alpha)``
+    (``slopes``: pairs ``(beta, alpha)``).
     """
-    if not pairs or lam.size == 0:
+    if not (pairs or slopes) or lam.size == 0:
         return [("", math.nan)] * lam.size
     A, B = first_order_pencil(system)
     w, V = la.eig(A, B)
-    ix = np.array([p[0] for p in pairs])
-    iy = np.array([p[1] for p in pairs])
-    out = []
     finite = np.isfinite(w)
+    out = []
     for z in lam:
         dist = np.where(finite, np.abs(w - z), np.inf)
         v = V[: system.n, int(np.argmin(dist))]
-        vx, vy = v[ix], v[iy]
-        fwd = np.abs(vx + 1j * vy) ** 2
-        bwd = np.abs(vx - 1j * vy) ** 2
-        size = fwd + bwd
-        total = float(size.sum())
-        if not total > 0:
-            out.append(("", math.nan))
-            continue
-        big = size >= _WHIRL_FLOOR * size.max()
-        kappa = (fwd - bwd) / np.where(size > 0, size, 1.0)  # in [-1, 1]
-        votes = kappa[big]
-        if np.all(votes > _KAPPA_FLAT):
-            label = "forward"
-        elif np.all(votes < -_KAPPA_FLAT):
-            label = "backward"
-        else:
-            label = "mixed"
-        out.append((label, float(fwd.sum()) / total))
+        norm2 = float(np.vdot(v, v).real)
+        label, frac = _orbit_vote(v, pairs, 1.0)
+        if slopes and (not label or _translation(v, pairs) <= 1e-12 * norm2):
+            label, frac = _orbit_vote(v, slopes, -1.0)
+        out.append((label, frac))
     return out
+
+
+def _translation(v: np.ndarray, pairs: Sequence[tuple[int, int]]) -> float:
+    if not pairs:
+        return 0.0
+    idx = np.array(pairs).ravel()
+    return float(np.sum(np.abs(v[idx]) ** 2))
+
+
+def _orbit_vote(v: np.ndarray, pairs: Sequence[tuple[int, int]], sign: float
+                ) -> tuple[str, float]:
+    """``(label, forward fraction)`` of the orbits ``(v_i, sign v_j)`` of ``pairs``."""
+    if not pairs:
+        return "", math.nan
+    vx = v[np.array([p[0] for p in pairs])]
+    vy = sign * v[np.array([p[1] for p in pairs])]
+    fwd = np.abs(vx + 1j * vy) ** 2
+    bwd = np.abs(vx - 1j * vy) ** 2
+    size = fwd + bwd
+    total = float(size.sum())
+    if not total > 0:
+        return "", math.nan
+    big = size >= _WHIRL_FLOOR * size.max()
+    kappa = ((fwd - bwd) / np.where(size > 0, size, 1.0))[big]  # in [-1, 1]
+    if np.all(kappa > _KAPPA_FLAT):
+        label = "forward"
+    elif np.all(kappa < -_KAPPA_FLAT):
+        label = "backward"
+    else:
+        label = "mixed"
+    return label, float(fwd.sum()) / total
 
 
 def modal(model: RotorModel, speed: float, *, whirl: bool = True, q: float = 0.0,
@@ -211,8 +229,8 @@ def modal(model: RotorModel, speed: float, *, whirl: bool = True, q: float = 0.0
     lam = eigenvalues(system)
     cplx = lam[lam.imag > 0]
     cplx = cplx[np.argsort(cplx.imag, kind="stable")]
-    labels = _whirls(system, cplx, model.whirl_pairs()) if whirl else \
-        [("", math.nan)] * cplx.size
+    labels = (_whirls(system, cplx, model.whirl_pairs(), model.whirl_pairs("slope")) if whirl
+              else [("", math.nan)] * cplx.size)
     ld = log_decrement(cplx)
     modes = tuple(Mode(k, complex(z), float(z.imag), float(abs(z)), float(-z.real / abs(z)),
                        float(ld[k]), labels[k][0], labels[k][1]) for k, z in enumerate(cplx))

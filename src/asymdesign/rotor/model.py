@@ -204,14 +204,17 @@ class RotorModel:
         N.setflags(write=False)
         return N
 
-    def whirl_pairs(self) -> list[tuple[int, int]]:
-        """``(ix, iy)`` of every node that has both ``x`` and ``y`` dofs (for the whirl)."""
+    def whirl_pairs(self, kind: str = "displacement") -> list[tuple[int, int]]:
+        """``(i, j)`` per node for the whirl: the node's ``x``, ``y`` dofs
+        (``"displacement"``), or its ``beta``, ``alpha`` dofs (``"slope"``: the slopes
+        ``x' = beta``, ``y' = -alpha`` in ROSS's sign convention, so the orbit of
+        ``(v_beta, -v_alpha)`` whirls with the shaft's)."""
+        a, b = ("x", "y") if kind == "displacement" else ("beta", "alpha")
         pairs = []
         for nd in self.nodes:
-            try:
-                pairs.append(self.node_dofs(nd))
-            except ModelError:
-                continue
+            la, lb = f"node{nd}.{a}", f"node{nd}.{b}"
+            if la in self.dofs and lb in self.dofs:
+                pairs.append((self.dofs.index(la), self.dofs.index(lb)))
         return pairs
 
     def to_dict(self) -> dict[str, Any]:
