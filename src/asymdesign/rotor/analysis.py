@@ -40,6 +40,8 @@ __all__ = ["DEFAULT_RTOL", "CrossCouplingThreshold", "ModalResult", "Mode", "Sta
 DEFAULT_RTOL = 1e-6
 #: Orbits smaller than this fraction of the largest one do not vote on the whirl of a mode.
 _WHIRL_FLOOR = 1e-3
+#: The doubling search for ``q_max`` starts at this fraction of the node's direct stiffness.
+_Q_START = 1e-8
 #: ``|kappa|`` below this counts as a straight-line orbit (no whirl direction at that node).
 _KAPPA_FLAT = 1e-6
 
@@ -506,7 +508,8 @@ def cross_coupling_threshold(model: RotorModel, speed: float, node: int, *,
 
     ``K + q N_s`` (:meth:`RotorModel.cross_coupling`: ``kxy = q``, ``kyx = -q``) for ``q >= 0``.
     The spectral abscissa is scanned on ``n_grid`` points of ``[0, q_max]`` (``q_max`` by
-    default: from ``1e-3`` of the node's direct stiffness, doubled until the rotor is unstable),
+    default: from ``1e-8`` of the node's direct stiffness, doubled until the rotor is unstable, so
+    that ``Q0 <= q_max < 2 Q0`` unless the abscissa changes sign more than once below it),
     and the first bracket where it turns ``>= 0`` is shrunk by Brent's method to ``rtol``
     relative width. The log decrement of the mode that goes unstable (in ROSS's examples the
     first forward mode) crosses zero there too. Then, with ``proof``, Lyapunov certificates over
@@ -541,8 +544,8 @@ def cross_coupling_threshold(model: RotorModel, speed: float, node: int, *,
                                       f"{res0.abscissa:.3g} 1/s): Q0 = 0")
     if q_max is None:
         K = model.K(w)
-        top = 1e-3 * max(abs(K[ix, ix]), abs(K[iy, iy]), 1e-300)
-        for _ in range(80):
+        top = _Q_START * max(abs(K[ix, ix]), abs(K[iy, iy]), 1e-300)
+        for _ in range(120):
             if not abscissa(top) < 0.0:
                 break
             top *= 2.0
