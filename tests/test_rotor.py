@@ -50,6 +50,23 @@ def q0_closed_form(m: float, d: float, g: float, k: float, nu: float = 0.0) -> f
     return m * d * (g + math.sqrt(g * g + 4.0 * k)) / 2.0 - nu
 
 
+# -------------------------------------------------------------------- gyroscopic reference
+@needs_gyro
+def test_reference_spectrum_keeps_a_purely_gyroscopic_damping() -> None:
+    """``Kd = g J`` (no symmetric damping): the refined path of ``eigenvalues`` (taken when the
+    real parts are 0) must not symmetrize the whitened ``Kd`` away. Exact: the frequencies are
+    ``sqrt(g^2/4 + k) +- g/2``."""
+    from asymdesign.exact import eigenvalues
+
+    J = np.array([[0.0, 1.0], [-1.0, 0.0]])
+    g, k = 3.0, 1.0
+    lam = eigenvalues(System(np.eye(2), g * J, k * np.eye(2)))
+    w = np.sort(lam[lam.imag > 0].imag)
+    r = math.sqrt(g * g / 4 + k)
+    assert w == pytest.approx([r - g / 2, r + g / 2], rel=1e-14)
+    assert np.max(np.abs(lam.real)) <= 1e-14
+
+
 # ------------------------------------------------------------------------------- log decrement
 def test_log_decrement_formula() -> None:
     lam = np.array([-0.3 + 20j, -0.3 - 20j, 0.1 + 5j, -2.0 + 0j])
@@ -167,11 +184,12 @@ def test_q0_unstable_at_zero_is_zero() -> None:
 def test_rigid_rotor_gyroscopic_stiffening_is_forward() -> None:
     r = rigid_rotor(10.0, 0.5, 0.8, [(-0.3, 1e5, 5.0), (0.3, 1e5, 5.0)])
     slow, fast = modal(r, 0.0), modal(r, 400.0)
-    tilt = [md for md in fast.modes if md.damped_frequency > 150.0]
-    assert {md.whirl for md in tilt} == {"forward", "backward"}
-    fwd = max(tilt, key=lambda md: md.damped_frequency)
-    assert fwd.whirl == "forward"  # the spin stiffens the forward conical mode
-    assert fwd.damped_frequency > slow.modes[-1].damped_frequency
+    tilt0 = slow.modes[-1].damped_frequency  # the conical mode at rest
+    lowest, highest = fast.modes[0], fast.modes[-1]
+    # the spin splits the conical mode: forward stiffened, backward softened
+    assert highest.whirl == "forward" and highest.damped_frequency > tilt0
+    assert lowest.whirl == "backward" and lowest.damped_frequency < tilt0
+    assert highest.forward_fraction == pytest.approx(1.0) and lowest.forward_fraction < 1e-12
 
 
 def test_stability_map_follows_modes() -> None:
