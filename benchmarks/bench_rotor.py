@@ -73,10 +73,15 @@ def main(argv: list[str] | None = None) -> int:
     model = _timed("from_ross (lateral dofs)", lambda: from_ross(rotor, name=args.example),
                    rows, lambda m: f"{m.n} dofs")
     w = args.speed
-    _timed(f"ROSS run_modal({w:g}, sparse=False), first call", lambda: rotor.run_modal.__wrapped__(
-        rotor, w, num_modes=2 * rotor.ndof, sparse=False), rows, "includes numba compilation")
-    theirs = _timed(f"ROSS run_modal({w:g}, sparse=False)", lambda: rotor.run_modal.__wrapped__(
-        rotor, w, num_modes=2 * rotor.ndof, sparse=False), rows)
+
+    def ross_modal(speed: float):
+        return lambda: rotor.run_modal(speed, num_modes=2 * rotor.ndof, sparse=False)
+
+    theirs = _timed(f"ROSS run_modal({w:g}, sparse=False), first call", ross_modal(w), rows,
+                    "includes numba compilation")
+    # run_modal is lru_cached: a new speed (1e-9 higher) to time the work again
+    _timed(f"ROSS run_modal({w * (1 + 1e-9):.10g}, sparse=False)",
+           ross_modal(w * (1 + 1e-9)), rows)
     ours = _timed(f"asymdesign modal({w:g}) with whirl", lambda: modal(model, w), rows)
     _timed(f"asymdesign modal({w:g}) without whirl", lambda: modal(model, w, whirl=False), rows)
     lam = np.array([m.eigenvalue for m in ours.modes])

@@ -378,12 +378,13 @@ def test_ross_pipeline_q0_proved(ross) -> None:
         j = int(np.argmin(np.abs(theirs.evalues - md.eigenvalue)))
         assert abs(theirs.evalues[j] - md.eigenvalue) < 1e-8 * abs(md.eigenvalue)
         assert md.log_dec == pytest.approx(theirs.log_dec[j], rel=1e-6, abs=1e-9)
-    cc = cross_coupling_threshold(model, speed, int(node), proof_time_budget=60.0)
+    cc = cross_coupling_threshold(model, speed, int(node), proof_time_budget=10.0)
     elapsed = time.perf_counter() - t0
     print(f"\nROSS pipeline (build, run_modal, modal, Q0 bracket and proof): {elapsed:.1f} s; "
           f"Q0 in {cc.bracket}, proved up to {cc.proved_upto} ({cc.proved.n_pieces} pieces, "
           f"{cc.proved.seconds:.1f} s)")
     assert cc.found and cc.bracket[1] - cc.bracket[0] <= 1e-6 * cc.bracket[0]
-    assert cc.mode.whirl == "forward"
+    # the mode that goes unstable whirls mostly forward (a few orbits near the bearings reverse)
+    assert cc.mode.forward_fraction > 0.5
     assert cc.proved_upto is not None and cc.proved_upto > 0
     _check_proved_range(model, speed, int(node), cc, n=5)

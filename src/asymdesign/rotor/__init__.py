@@ -15,6 +15,7 @@ the command line (docs/architecture.md).
 
 from .analysis import (
     DEFAULT_RTOL,
+    OVERDAMPED,
     CrossCouplingFamily,
     CrossCouplingThreshold,
     ModalResult,
@@ -34,6 +35,7 @@ from .ross import ROSS_EXAMPLES, from_ross, ross_example, ross_modal
 __all__ = [
     "DEFAULT_RTOL",
     "LATERAL",
+    "OVERDAMPED",
     "ROSS_EXAMPLES",
     "CrossCouplingFamily",
     "CrossCouplingThreshold",

@@ -32,12 +32,16 @@ from ..spectrum import first_order_pencil
 from ..system import System
 from .model import RotorModel, check_speed
 
-__all__ = ["DEFAULT_RTOL", "CrossCouplingThreshold", "ModalResult", "Mode", "StabilityMap",
-           "ThresholdSpeed", "cross_coupling_threshold", "log_decrement", "modal",
-           "stability_map", "threshold_speed"]
+__all__ = ["DEFAULT_RTOL", "OVERDAMPED", "CrossCouplingFamily", "CrossCouplingThreshold",
+           "ModalResult", "Mode", "StabilityMap", "ThresholdSpeed", "cross_coupling_threshold",
+           "log_decrement", "modal", "q_family", "stability_map", "threshold_speed"]
 
 #: Relative width of the brackets of :func:`threshold_speed` and :func:`cross_coupling_threshold`.
 DEFAULT_RTOL = 1e-6
+#: Modes with a damping ratio at or above this are overdamped motions (stiff dofs on strongly
+#: damped bearings: ``|Re lambda| >> Im lambda``), left out of :meth:`ModalResult.oscillating`,
+#: the stability map and the first forward mode.
+OVERDAMPED = 0.7
 #: Orbits smaller than this fraction of the largest one do not vote on the whirl of a mode.
 _WHIRL_FLOOR = 1e-3
 #: The doubling search for ``q_max`` starts at this fraction of the node's direct stiffness.
@@ -136,9 +140,14 @@ class ModalResult:
     def damped_frequencies(self) -> np.ndarray:
         return np.array([m.damped_frequency for m in self.modes])
 
+    def oscillating(self, max_damping_ratio: float = OVERDAMPED) -> tuple[Mode, ...]:
+        """The modes with a damping ratio below ``max_damping_ratio`` (:data:`OVERDAMPED`)."""
+        return tuple(m for m in self.modes if m.damping_ratio < max_damping_ratio)
+
     def first(self, whirl: str = "forward") -> Mode | None:
-        """The lowest mode of that whirl (``None`` when there is none)."""
-        return next((m for m in self.modes if m.whirl == whirl), None)
+        """The lowest oscillating mode (:meth:`oscillating`) of that whirl (``None`` when there
+        is none)."""
+        return next((m for m in self.oscillating() if m.whirl == whirl), None)
 
     def to_dict(self) -> dict[str, Any]:
         return {"speed": self.speed, "abscissa": self.abscissa, "stable": self.stable,
@@ -507,12 +516,13 @@ def cross_coupling_threshold(model: RotorModel, speed: float, node: int, *,
     rotor at ``speed`` to the stability limit, and ``[0, q]`` proved stable.
 
     ``K + q N_s`` (:meth:`RotorModel.cross_coupling`: ``kxy = q``, ``kyx = -q``) for ``q >= 0``.
-    The spectral abscissa is scanned on ``n_grid`` points of ``[0, q_max]`` (``q_max`` by
-    default: from ``1e-8`` of the node's direct stiffness, doubled until the rotor is unstable, so
-    that ``Q0 <= q_max < 2 Q0`` unless the abscissa changes sign more than once below it),
-    and the first bracket where it turns ``>= 0`` is shrunk by Brent's method to ``rtol``
-    relative width. The log decrement of the mode that goes unstable (in ROSS's examples the
-    first forward mode) crosses zero there too. Then, with ``proof``, Lyapunov certificates over
+    The spectral abscissa is scanned on ``n_grid`` points of ``[0, q_max]``, or, without
+    ``q_max``, on the geometric grid ``0, q1, 2 q1, 4 q1, ...`` (``q1`` is ``1e-8`` of the node's
+    direct stiffness) up to its first unstable point; the first bracket where it turns ``>= 0``
+    is shrunk by Brent's method to ``rtol`` relative width. Either scan misses an instability
+    that starts and ends between two grid points. The log decrement of the mode that goes
+    unstable (:attr:`CrossCouplingThreshold.mode`, usually the first forward one) crosses zero
+    there too. Then, with ``proof``, Lyapunov certificates over
     pieces prove ``[0, q]`` stable for ``q`` up to :attr:`CrossCouplingThreshold.proved_upto`
     (:func:`asymdesign.proofs.certify_interval`, rigorous in floating point; near ``Q0`` the
     certificates become inconclusive, never wrong).
@@ -529,13 +539,17 @@ def cross_coupling_threshold(model: RotorModel, speed: float, node: int, *,
     _check_grid(n_grid, rtol)
     family, kind = q_family(model, w, node)
     make = family.at
+    seen: dict[float, float] = {}
 
     def abscissa(q: float) -> float:
-        return float(np.max(eigenvalues(make(q)).real))
+        if q not in seen:
+            seen[q] = float(np.max(eigenvalues(make(q)).real))
+        return seen[q]
 
     res0 = modal(model, w)
-    first = res0.first("forward") or (max(res0.modes, key=lambda m: m.eigenvalue.real)
-                                      if res0.modes else None)
+    osc = res0.oscillating()
+    first = res0.first("forward") or (max(osc, key=lambda m: m.eigenvalue.real) if osc
+                                      else None)
     ld0 = math.nan if first is None else first.log_dec
     if not res0.abscissa < 0.0:
         return CrossCouplingThreshold(w, int(node), False, None, None, 0.0, rtol, int(n_grid),
@@ -543,21 +557,27 @@ def cross_coupling_threshold(model: RotorModel, speed: float, node: int, *,
                                       f"not asymptotically stable at q = 0 (spectral abscissa "
                                       f"{res0.abscissa:.3g} 1/s): Q0 = 0")
     if q_max is None:
+        # a geometric scan: 0, q1, 2 q1, 4 q1, ... up to the first unstable point
         K = model.K(w)
-        top = _Q_START * max(abs(K[ix, ix]), abs(K[iy, iy]), 1e-300)
-        for _ in range(120):
-            if not abscissa(top) < 0.0:
+        start = _Q_START * max(abs(K[ix, ix]), abs(K[iy, iy]), 1e-300)
+        grid = [0.0]
+        for k in range(120):
+            grid.append(start * 2.0 ** k)
+            if not abscissa(grid[-1]) < 0.0:
                 break
-            top *= 2.0
         else:
-            return CrossCouplingThreshold(w, int(node), False, None, None, top, rtol,
+            return CrossCouplingThreshold(w, int(node), False, None, None, grid[-1], rtol,
                                           int(n_grid), ld0, None, None, kind, True,
-                                          f"stable up to q = {top:.3g} N/m (doubling gave up)")
+                                          f"stable up to q = {grid[-1]:.3g} N/m (doubling "
+                                          "gave up)")
+        top = grid[-1]
+        grid = np.array(grid[-2:] if len(grid) > 2 else grid)
     else:
         top = float(q_max)
         if not (math.isfinite(top) and top > 0):
             raise ModelError(f"q_max must be positive and finite (got {q_max})")
-    hit = _crossing(abscissa, np.linspace(0.0, top, int(n_grid)), rtol)
+        grid = np.linspace(0.0, top, int(n_grid))
+    hit = _crossing(abscissa, grid, rtol)
     if hit is None:
         return CrossCouplingThreshold(w, int(node), False, None, None, top, rtol, int(n_grid),
                                       ld0, None, None, kind, True,
@@ -633,9 +653,11 @@ def _tracked(modes: Sequence[Mode], prev: np.ndarray | None, m: int) -> list[Mod
 
 
 def stability_map(model: RotorModel, speeds: Any, *, n_modes: int = 6,
-                  threshold: ThresholdSpeed | None = None) -> StabilityMap:
-    """:func:`modal` at each speed: the ``n_modes`` lowest modes' frequencies, log decrements
-    and whirls (the chart is :func:`asymdesign.plot.plot_stability_map`)."""
+                  threshold: ThresholdSpeed | None = None,
+                  max_damping_ratio: float = OVERDAMPED) -> StabilityMap:
+    """:func:`modal` at each speed: the ``n_modes`` lowest oscillating modes' frequencies, log
+    decrements and whirls (modes with a damping ratio ``>= max_damping_ratio`` are left out;
+    the chart is :func:`asymdesign.plot.plot_stability_map`)."""
     sp = np.asarray(speeds, dtype=np.float64).ravel()
     if sp.size == 0:
         raise ModelError("stability_map needs at least one speed")
@@ -647,7 +669,7 @@ def stability_map(model: RotorModel, speeds: Any, *, n_modes: int = 6,
     prev: np.ndarray | None = None
     for i, w in enumerate(sp):
         res = modal(model, float(w))
-        modes = _tracked(res.modes, prev, m)
+        modes = _tracked(res.oscillating(max_damping_ratio), prev, m)
         prev = np.array([md.eigenvalue for md in modes])
         freq[i, : len(modes)] = [md.damped_frequency for md in modes]
         ld[i, : len(modes)] = [md.log_dec for md in modes]

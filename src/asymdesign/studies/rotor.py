@@ -45,7 +45,13 @@ def run_rotor(study: Any, a: Any, w: Writer, quiet: bool) -> AnalysisResult:
     import numpy as np
 
     from ..plot import plot_stability_map
-    from ..rotor import cross_coupling_threshold, modal, stability_map, threshold_speed
+    from ..rotor import (
+        OVERDAMPED,
+        cross_coupling_threshold,
+        modal,
+        stability_map,
+        threshold_speed,
+    )
 
     o = a.options
     model = rotor_model(o)
@@ -80,8 +86,9 @@ def run_rotor(study: Any, a: Any, w: Writer, quiet: bool) -> AnalysisResult:
         head = "| mode | frequency [rad/s] | damping ratio | log dec | whirl |"
         table = [head, "|---|---|---|---|---|"] + [
             f"| {m.index + 1} | {m.damped_frequency:.6g} | {m.damping_ratio:.4g} | "
-            f"{m.log_dec:.4g} | {m.whirl} |" for m in res.modes[: o["modes"]]]
-        details.append(f"Lowest modes at {res.speed:g} rad/s:\n\n" + "\n".join(table))
+            f"{m.log_dec:.4g} | {m.whirl} |" for m in res.oscillating()[: o["modes"]]]
+        details.append(f"Lowest oscillating modes (damping ratio below {OVERDAMPED:g}) at "
+                       f"{res.speed:g} rad/s:\n\n" + "\n".join(table))
         data["modal"] = res.to_dict()
         result["modal"] = res
     if o["node"] is not None:
