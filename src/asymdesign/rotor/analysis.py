@@ -456,8 +456,9 @@ class CrossCouplingThreshold:
     rtol : float
     n_grid : int
     log_dec_at_zero : float
-        Log decrement of the first forward mode at ``q = 0`` (of the rightmost mode when no mode
-        is forward).
+        Log decrement at ``q = 0`` of the mode that goes unstable (the oscillating mode nearest
+        to :attr:`mode`); without a threshold, of the first forward mode (else the least damped
+        one).
     mode : Mode or None
         The rightmost mode at ``bracket[1]`` (the one that goes unstable).
     proved : IntervalProof or None
@@ -584,6 +585,8 @@ def cross_coupling_threshold(model: RotorModel, speed: float, node: int, *,
                                       f"stable at every grid point of [0, {top:.6g}] N/m")
     good, bad, _ = hit
     mode = _rightmost_mode(model, w, bad, int(node))
+    if mode is not None and osc:  # the log decrement at q = 0 of the mode that goes unstable
+        ld0 = min(osc, key=lambda m: abs(m.eigenvalue - mode.eigenvalue)).log_dec
     proved = None
     if proof:
         proved = certify_interval(family, 0.0, good, time_budget=proof_time_budget,

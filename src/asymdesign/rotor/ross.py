@@ -26,11 +26,33 @@ _DOFS = ("lateral", "all")
 
 
 def _import_ross() -> Any:
+    """``import ross`` with its dependencies' start-up chatter silenced (CoolProp prints a
+    REFPROP notice to the process's stdout, ccp warns about it)."""
+    import os
+    import sys
+    import warnings
+
+    if "ross" in sys.modules:
+        return sys.modules["ross"]
+    for stream in (sys.stdout, sys.stderr):
+        stream.flush()
+    saved = [os.dup(1), os.dup(2)]
     try:
-        import ross
-    except ImportError as exc:
-        raise ModelError("ROSS is not installed: pip install 'asymdesign[rotor]' (the "
-                         f"ross-rotordynamics package; {exc})") from None
+        with open(os.devnull, "w") as null, warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            os.dup2(null.fileno(), 1)
+            os.dup2(null.fileno(), 2)
+            try:
+                import ross
+            except ImportError as exc:
+                raise ModelError("ROSS is not installed: pip install 'asymdesign[rotor]' (the "
+                                 f"ross-rotordynamics package; {exc})") from None
+            finally:
+                os.dup2(saved[0], 1)
+                os.dup2(saved[1], 2)
+    finally:
+        for fd in saved:
+            os.close(fd)
     return ross
 
 
@@ -116,7 +138,12 @@ def ross_example(example: str, *, dofs: str = "lateral") -> RotorModel:
     if example not in ROSS_EXAMPLES:
         raise ModelError(f"unknown ROSS example {example!r} (known: {', '.join(ROSS_EXAMPLES)})")
     ross = _import_ross()
-    return from_ross(getattr(ross, example)(), dofs=dofs, name=example)
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # ROSS's unit registry redefines units when it builds
+        rotor = getattr(ross, example)()
+    return from_ross(rotor, dofs=dofs, name=example)
 
 
 def ross_modal(rotor: Any, speed: float) -> Any:

@@ -78,15 +78,21 @@ def run_rotor(study: Any, a: Any, w: Writer, quiet: bool) -> AnalysisResult:
         mrows = [[m.index + 1, m.eigenvalue.real, m.eigenvalue.imag, m.damped_frequency,
                   m.natural_frequency, m.damping_ratio, m.log_dec, m.whirl] for m in res.modes]
         files.append(w.csv(f"{a.name}_modes.csv", _MODES_HEADER, mrows))
+        osc = res.oscillating()
+        least = min(osc, key=lambda m: m.log_dec) if osc else None
         first = res.first("forward")
         summary.append(f"at {res.speed:g} rad/s: spectral abscissa {res.abscissa:.6g} 1/s"
+                       + ("" if least is None else
+                          f"; least damped mode {least.damped_frequency:.6g} rad/s "
+                          f"({least.whirl or 'whirl not computed'}), log dec "
+                          f"{least.log_dec:.6g}")
                        + ("" if first is None else
                           f"; first forward mode {first.damped_frequency:.6g} rad/s, log dec "
                           f"{first.log_dec:.6g}"))
         head = "| mode | frequency [rad/s] | damping ratio | log dec | whirl |"
         table = [head, "|---|---|---|---|---|"] + [
-            f"| {m.index + 1} | {m.damped_frequency:.6g} | {m.damping_ratio:.4g} | "
-            f"{m.log_dec:.4g} | {m.whirl} |" for m in res.oscillating()[: o["modes"]]]
+            f"| {k + 1} | {m.damped_frequency:.6g} | {m.damping_ratio:.4g} | "
+            f"{m.log_dec:.4g} | {m.whirl} |" for k, m in enumerate(osc[: o["modes"]])]
         details.append(f"Lowest oscillating modes (damping ratio below {OVERDAMPED:g}) at "
                        f"{res.speed:g} rad/s:\n\n" + "\n".join(table))
         data["modal"] = res.to_dict()
