@@ -246,9 +246,11 @@ def _local_imports(path: Path) -> set[str]:
 
 def test_io_imports_no_higher_layer() -> None:
     """System files (asymdesign.files.systems, re-exported by asymdesign.io) import only
-    errors and system; the whole files package nothing above system and sparse."""
+    errors, system and the matrix-file readers (which import only errors); the whole files
+    package nothing above system and sparse."""
     files = ROOT / "src" / "asymdesign" / "files"
-    assert _local_imports(files / "systems.py") == {"..errors", "..system"}
+    assert _local_imports(files / "systems.py") == {"..errors", "..system", ".matrices"}
+    assert _local_imports(files / "matrices.py") == {"..errors"}
     siblings = {f".{p.stem}" for p in files.glob("*.py")}
     for path in files.glob("*.py"):
         assert _local_imports(path) <= {"..errors", "..system", "..sparse"} | siblings, path

@@ -10,17 +10,21 @@ from __future__ import annotations
 
 from .files.expressions import EXPRESSION_CONSTANTS, EXPRESSION_FUNCTIONS, parse_expression
 from .files.locate import key_line, read_table
+from .files.matrices import read_matrix_file
 from .files.output import dumps_json
-from .files.systems import FORMATS, load_system, save_system
+from .files.systems import FORMATS, SystemFile, load_system, read_system_file, save_system
 
 __all__ = [
     "EXPRESSION_CONSTANTS",
     "EXPRESSION_FUNCTIONS",
     "FORMATS",
+    "SystemFile",
     "dumps_json",
     "key_line",
     "load_system",
     "parse_expression",
+    "read_matrix_file",
+    "read_system_file",
     "read_table",
     "save_system",
 ]

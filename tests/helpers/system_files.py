@@ -150,7 +150,7 @@ BAD_INPUTS: tuple[BadInput, ...] = (
              ("M is not positive definite",)),
     # keys and document structure
     BadInput("unknown_key", "a.toml", toml_text(damping=[[1.0]]),
-             ("unknown key 'damping'", "allowed: M, Kd, Kp, name, description")),
+             ("unknown key 'damping'", "allowed: M, Kd, Kp, G, name, description")),
     BadInput("wrong_case_key", "a.json", json_text(m=GOOD["M"], M=DROP),
              ("unknown key 'm'",)),
     BadInput("missing_key", "a.toml", toml_text(Kp=DROP), ("missing key Kp",)),

@@ -2,8 +2,12 @@
 
 Layers, low to high (each module imports only the ones above it in this list):
 
+:mod:`~asymdesign.files.matrices`
+    Matrix files a system file names (``M = { file = "K.mtx" }``): Matrix Market, MATLAB
+    ``.mat``, NPZ members and Abaqus matrix output; :func:`read_matrix_file`.
 :mod:`~asymdesign.files.systems`
-    System files (``.toml``, ``.json``, ``.npz``): :func:`load_system`, :func:`save_system`,
+    System files (``.toml``, ``.json``, ``.npz``): :func:`load_system`,
+    :func:`read_system_file` (with the node/DOF labels of Abaqus output), :func:`save_system`,
     and the decoders every reader shares.
 :mod:`~asymdesign.files.output`
     Strict JSON output: :func:`dumps_json`.
@@ -24,7 +28,8 @@ Layers, low to high (each module imports only the ones above it in this list):
 :mod:`~asymdesign.files.analyses`
     Full study files: ``[parameters]`` with ranges and one parser per ``[[analysis]]`` type.
 
-The package imports :mod:`asymdesign.errors`, :mod:`asymdesign.system`, NumPy and SymPy only;
+The package imports :mod:`asymdesign.errors`, :mod:`asymdesign.system`, NumPy, SciPy (its
+sparse matrices, and :mod:`scipy.io` when a matrix file is read) and SymPy only;
 parsers return plain validated data and the commands build their objects from it. Every error
 is a :class:`~asymdesign.errors.ModelError` naming the file, the key path, its line and why.
 """
@@ -49,6 +54,7 @@ from .locate import (
     table,
     type_name,
 )
+from .matrices import MATRIX_FORMATS, MatrixData, read_matrix_file
 from .output import dumps_json
 from .ranges import Range, parse_range, parse_range_option
 from .sections import (
@@ -61,7 +67,7 @@ from .sections import (
     parse_design_section,
     parse_sweep_section,
 )
-from .systems import FORMATS, load_system, save_system
+from .systems import FORMATS, SystemFile, load_system, read_system_file, save_system
 from .values import boolean, format_number, integer, name_list, number, numbers, real, string
 
 __all__ = [
@@ -71,13 +77,16 @@ __all__ = [
     "EXPRESSION_FUNCTIONS",
     "FORMATS",
     "HEADER_KEYS",
+    "MATRIX_FORMATS",
     "SHARED_SECTIONS",
     "DeriveSection",
     "DesignSection",
     "Header",
     "Located",
+    "MatrixData",
     "Range",
     "SweepSection",
+    "SystemFile",
     "boolean",
     "check_keys",
     "dumps_json",
@@ -100,6 +109,8 @@ __all__ = [
     "parse_range",
     "parse_range_option",
     "parse_sweep_section",
+    "read_matrix_file",
+    "read_system_file",
     "read_table",
     "real",
     "save_system",

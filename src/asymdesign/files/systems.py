@@ -3,31 +3,47 @@
 Three file formats describe a system ``M p'' + Kd p' + Kp p = 0``, chosen by the file suffix:
 
 ``.toml`` and ``.json``
-    Top-level keys ``M``, ``Kd`` and ``Kp``, each a list of rows, each row a list of numbers;
-    optionally ``name`` and ``description`` (strings). Any other key is an error. Example::
+    Top-level keys ``M``, ``Kd`` and ``Kp``, optionally ``G`` (a gyroscopic, skew-symmetric
+    damping part, passed as ``System(..., G=G)``), ``name`` and ``description`` (strings). Each
+    matrix is a list of rows, each row a list of numbers, or a table naming a matrix file
+    (Matrix Market, MATLAB ``.mat``, an NPZ member, or Abaqus matrix output; paths relative to
+    the system file; see :mod:`asymdesign.files.matrices`). Any other key is an error. Example::
 
         name = "two_dof"
         M  = [[1.0, 0.0], [0.0, 2.0]]
         Kd = [[1.0, 0.1], [0.1, 0.8]]
         Kp = [[3.0, 0.8], [-0.4, 2.0]]
 
+        # or, for a finite-element model:
+        name = "brake"
+        M  = { file = "brake_M.mtx" }                 # Matrix Market
+        Kd = { file = "brake.mat", variable = "C" }   # MATLAB v4/v5/v7
+        Kp = { file = "brake_STIF2.mtx" }             # Abaqus *MATRIX OUTPUT (no banner)
+
 ``.npz``
-    A NumPy archive (``numpy.savez``) with arrays ``M``, ``Kd`` and ``Kp`` and optionally 0-d string
-    arrays ``name`` and ``description``. It is read with ``allow_pickle=False``.
+    A NumPy archive (``numpy.savez``) with arrays ``M``, ``Kd`` and ``Kp`` (optionally ``G``) and
+    optionally 0-d string arrays ``name`` and ``description``. It is read with
+    ``allow_pickle=False``.
 
 Nothing read from a file is ever evaluated. Every problem is reported as a
 :class:`~asymdesign.errors.ModelError` whose message starts with the file name and names the
 offending key, matrix entry or line, e.g. ``two_dof.toml: Kd[1][0] (row 2, column 1) must be a
-number (got str 'abc')``. In such messages rows and columns are counted from 1 and bracketed
-indices from 0.
+number (got str 'abc')``, or ``brake.toml: Kd file 'brake.mat': no variable 'C' in the file (it
+holds: K, M); set variable = "..."``. In such messages rows and columns are counted from 1 and
+bracketed indices from 0.
 
-This module imports only :mod:`asymdesign.system` and :mod:`asymdesign.errors`. Its decoders
-(:func:`read_bytes`, :func:`decode_toml`, :func:`decode_json`) are shared by every file reader of
-:mod:`asymdesign.files`.
+:func:`read_system_file` returns the system with what the files said about it (the node/DOF
+labels of Abaqus output, the matrix files read); :func:`load_system` returns the system only.
+
+This module imports only :mod:`asymdesign.system`, :mod:`asymdesign.errors` and
+:mod:`asymdesign.files.matrices` (SciPy's readers are imported when a matrix file is read). Its
+decoders (:func:`read_bytes`, :func:`decode_toml`, :func:`decode_json`) are shared by every file
+reader of :mod:`asymdesign.files`.
 """
 
 from __future__ import annotations
 
+import inspect
 import json
 import math
 import os
@@ -35,6 +51,7 @@ import tomllib
 import zipfile
 import zlib
 from collections.abc import Mapping
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -42,14 +59,17 @@ import numpy as np
 
 from ..errors import ModelError
 from ..system import System
+from .matrices import MATRIX_TABLE_KEYS, MatrixRef, load_matrices, open_npz, parse_matrix_ref
 
 __all__ = [
     "FORMATS",
+    "SystemFile",
     "decode_json",
     "decode_toml",
     "describe",
     "load_system",
     "read_bytes",
+    "read_system_file",
     "save_system",
 ]
 
@@ -57,12 +77,33 @@ __all__ = [
 FORMATS = (".toml", ".json", ".npz")
 
 _MATRICES = ("M", "Kd", "Kp")
+_OPTIONAL_MATRICES = ("G",)
+_ALL_MATRICES = _MATRICES + _OPTIONAL_MATRICES
 _OPTIONAL = ("name", "description")
-_ALLOWED = _MATRICES + _OPTIONAL
+_ALLOWED = _ALL_MATRICES + _OPTIONAL
 _NPZ_ERRORS = (ValueError, OSError, EOFError, zipfile.BadZipFile, zlib.error)
 
 
 # ---------------------------------------------------------------------------------------- reading
+@dataclass(frozen=True)
+class SystemFile:
+    """A system read from a file, with what the file said about it.
+
+    Attributes
+    ----------
+    system : System
+    dof_labels : tuple of str or None
+        The node/DOF label of each row (``"N12.u2"``) when a matrix came from Abaqus output with
+        node and dof columns, else ``None``.
+    matrix_files : dict[str, Path]
+        Matrix key -> the resolved file it was read from (empty for inline matrices).
+    """
+
+    system: System
+    dof_labels: tuple[str, ...] | None = None
+    matrix_files: dict[str, Path] = field(default_factory=dict)
+
+
 def load_system(path: str | os.PathLike[str]) -> System:
     """Read a system from a ``.toml``, ``.json`` or ``.npz`` file.
 
@@ -84,7 +125,28 @@ def load_system(path: str | os.PathLike[str]) -> System:
         missing key, ragged rows, a non-numeric or non-finite entry, a corrupt NPZ archive or one
         holding object arrays, and every error of :class:`~asymdesign.system.System` (shape,
         symmetry, positive definiteness of ``M``, positive semidefiniteness of ``Kd``). A
-        semidefinite ``Kd`` (damping at a few bearings, or ``Kd = 0``) loads.
+        semidefinite ``Kd`` (damping at a few bearings, or ``Kd = 0``) loads. For matrix files
+        (``M = { file = ... }``) the message names the matrix key, the matrix file and the
+        reason (see :mod:`asymdesign.files.matrices`).
+    """
+    return read_system_file(path).system
+
+
+def read_system_file(path: str | os.PathLike[str]) -> SystemFile:
+    """Read a system file like :func:`load_system`, with its node/DOF labels and matrix files.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+
+    Returns
+    -------
+    SystemFile
+
+    Raises
+    ------
+    ModelError
+        As :func:`load_system`.
     """
     where = os.fspath(path)
     try:
@@ -93,19 +155,19 @@ def load_system(path: str | os.PathLike[str]) -> System:
         raise ModelError(f"{where}: {exc}") from None
 
 
-def _load(path: Path) -> System:
+def _load(path: Path) -> SystemFile:
     suffix = path.suffix.lower()
     if suffix not in FORMATS:
         kind = f"suffix {path.suffix!r}" if path.suffix else "no suffix"
         raise ModelError(f"unknown file type ({kind}); expected one of {', '.join(FORMATS)}")
     if suffix == ".npz":
-        return _load_npz(path)
+        return SystemFile(_load_npz(path))
     raw = read_bytes(path)
     if suffix == ".toml":
         data = decode_toml(raw)
     else:
         data = decode_json(raw)
-    return _system_from_mapping(data)
+    return _system_from_mapping(data, path.parent)
 
 
 def read_bytes(path: Path) -> bytes:
@@ -185,7 +247,7 @@ def _check_keys(keys: set[str], *, kind: str) -> None:
             f"unknown {kind}{'s' if len(unknown) > 1 else ''} {names} "
             f"(allowed: {', '.join(_ALLOWED)})"
         )
-    missing = [k for k in _MATRICES if k not in keys]
+    missing = [k for k in _MATRICES if k not in keys]  # G is optional
     if missing:
         raise ModelError(
             f"missing {kind}{'s' if len(missing) > 1 else ''} {', '.join(missing)} "
@@ -236,37 +298,72 @@ def _optional_string(key: str, value: Any) -> str:
     return value
 
 
-def _system_from_mapping(data: Any) -> System:
-    """Validate a decoded TOML/JSON document and build the System."""
+def _system_from_mapping(data: Any, base: Path) -> SystemFile:
+    """Validate a decoded TOML/JSON document and build the System.
+
+    ``base`` is the directory that relative matrix-file paths are resolved against.
+    """
     if not isinstance(data, Mapping):
         raise ModelError(
             f"the top level must be a table/object with keys M, Kd, Kp (got {type(data).__name__})"
         )
     _check_keys(set(data), kind="key")
-    mats = {key: _matrix_from_rows(key, data[key]) for key in _MATRICES}
+    present = [key for key in _ALL_MATRICES if key in data]
+    refs: dict[str, MatrixRef] = {}
+    mats: dict[str, Any] = {}
+    for key in present:
+        value = data[key]
+        if isinstance(value, Mapping) and "file" in value:
+            refs[key] = parse_matrix_ref(key, value, base)
+        elif isinstance(value, Mapping):
+            raise ModelError(
+                f"{key} must be a list of rows or a matrix-file table {{ file = ... }} (got "
+                f"{describe(dict(value))}; a matrix-file table has keys "
+                f"{', '.join(MATRIX_TABLE_KEYS)})"
+            )
+        else:
+            mats[key] = _matrix_from_rows(key, value)
     name = _optional_string("name", data["name"]) if "name" in data else None
     if "description" in data:
         _optional_string("description", data["description"])
-    return System(mats["M"], mats["Kd"], mats["Kp"], name=name)
+    labels = None
+    if refs:
+        loaded, labels = load_matrices(refs)
+        mats.update(loaded)
+        _check_shapes(mats, refs)
+    system = _build(mats, name)
+    return SystemFile(system, labels, {key: ref.path for key, ref in refs.items()})
+
+
+def _check_shapes(mats: Mapping[str, Any], refs: Mapping[str, MatrixRef]) -> None:
+    """Square, and the shape of M, before System's checks (whose messages name no files)."""
+    def where(key: str) -> str:
+        return refs[key].where if key in refs else key
+
+    for key in _ALL_MATRICES:
+        if key in mats and mats[key].shape[0] != mats[key].shape[1]:
+            raise ModelError(f"{where(key)}: the matrix must be square (got shape "
+                             f"{mats[key].shape})")
+    n = mats["M"].shape[0]
+    for key in _ALL_MATRICES[1:]:
+        if key in mats and mats[key].shape != (n, n):
+            raise ModelError(f"{where(key)}: shape {mats[key].shape} does not match M "
+                             f"({where('M')}, shape {(n, n)})")
+
+
+def _build(mats: Mapping[str, Any], name: str | None) -> System:
+    """``System(M, Kd, Kp, name=...)``, with ``G=`` only when a G matrix was given."""
+    kwargs: dict[str, Any] = {"name": name}
+    if "G" in mats:
+        if "G" not in inspect.signature(System).parameters:
+            raise ModelError("G (a gyroscopic matrix) is not supported by this version of "
+                             "asymdesign: System takes no G")
+        kwargs["G"] = mats["G"]
+    return System(mats["M"], mats["Kd"], mats["Kp"], **kwargs)
 
 
 def _load_npz(path: Path) -> System:
-    if not path.exists():
-        raise ModelError("file not found")
-    if path.is_dir():
-        raise ModelError("is a directory, not a file")
-    try:
-        is_zip = zipfile.is_zipfile(path)
-    except OSError as exc:
-        raise ModelError(f"cannot read file ({exc.strerror or exc})") from None
-    if not is_zip:
-        raise ModelError("not an NPZ archive (not a zip file)")
-    try:
-        archive = np.load(path, allow_pickle=False)
-    except _NPZ_ERRORS as exc:
-        raise ModelError(f"not a readable NPZ archive ({exc})") from None
-    if not isinstance(archive, np.lib.npyio.NpzFile):  # pragma: no cover - zip checked above
-        raise ModelError("not an NPZ archive")
+    archive = open_npz(path)
     with archive:
         _check_keys(set(archive.files), kind="array")
         arrays: dict[str, np.ndarray] = {}
@@ -276,7 +373,9 @@ def _load_npz(path: Path) -> System:
             except _NPZ_ERRORS as exc:
                 raise ModelError(f"array {key!r} cannot be read ({exc})") from None
     mats = {}
-    for key in _MATRICES:
+    for key in _ALL_MATRICES:
+        if key not in arrays:
+            continue
         arr = arrays[key]
         if arr.dtype.kind == "b" or arr.dtype.kind not in "iuf":
             raise ModelError(f"array {key} must hold real numbers (got dtype {arr.dtype})")
@@ -284,7 +383,7 @@ def _load_npz(path: Path) -> System:
     name = _npz_string(arrays["name"], "name") if "name" in arrays else None
     if "description" in arrays:
         _npz_string(arrays["description"], "description")
-    return System(mats["M"], mats["Kd"], mats["Kp"], name=name)
+    return _build(mats, name)
 
 
 def _npz_string(arr: np.ndarray, key: str) -> str:
