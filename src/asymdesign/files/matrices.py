@@ -77,6 +77,8 @@ variable's shape, the ``.npy`` header, or counted lines of Abaqus output). Every
 
 from __future__ import annotations
 
+import os
+import warnings
 import zipfile
 import zlib
 from collections.abc import Mapping
@@ -244,7 +246,7 @@ def _open_binary(path: Path):
     try:
         return open(path, "rb")
     except FileNotFoundError:
-        raise ModelError(f"file not found (looked for {path})") from None
+        raise ModelError(f"file not found (looked for {os.path.abspath(path)})") from None
     except IsADirectoryError:
         raise ModelError("is a directory, not a file") from None
     except OSError as exc:
@@ -441,7 +443,7 @@ def _read_mat(path: Path, given: str | None, key: str) -> MatrixData:
 def open_npz(path: Path) -> np.lib.npyio.NpzFile:
     """Open an NPZ archive with ``allow_pickle=False``; ModelError for a missing or bad file."""
     if not path.exists():
-        raise ModelError(f"file not found (looked for {path})")
+        raise ModelError(f"file not found (looked for {os.path.abspath(path)})")
     if path.is_dir():
         raise ModelError("is a directory, not a file")
     try:
@@ -547,8 +549,6 @@ def _abaqus_line_error(path: Path) -> ModelError:
             if not text or text.startswith("**"):
                 continue
             fields = [f.strip() for f in text.split(",")]
-            if fields and fields[-1] == "":
-                fields = fields[:-1]
             here = f"line {number} ({text[:60]!r})"
             if len(fields) not in (3, 5):
                 return ModelError(f"{here}: expected 'row_node, row_dof, col_node, col_dof, "
@@ -582,7 +582,8 @@ def _read_abaqus_entries(path: Path) -> _AbaqusEntries:
     if lines > MAX_ENTRIES + 1000:
         raise ModelError(f"{lines:,} lines is too many (at most {MAX_ENTRIES:,} entries)")
     try:
-        with _open_binary(path) as fh:
+        with _open_binary(path) as fh, warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)  # "input contained no data"
             data = np.loadtxt(fh, delimiter=",", comments="**", ndmin=2, dtype=np.float64,
                               encoding="utf-8")
     except (ValueError, UnicodeDecodeError):
@@ -613,20 +614,21 @@ def _dof_label(node: int, dof: int) -> str:
     return f"N{node}.dof{dof}"
 
 
-def _dof_table(entries: list[_AbaqusEntries]) -> np.ndarray:
-    """The sorted distinct (node, dof) pairs of all labelled files, shape (n, 2)."""
-    pairs = np.concatenate([np.concatenate([e.rows, e.cols]) for e in entries])
-    table = np.unique(pairs, axis=0)
+def _dof_map(entries: Mapping[str, _AbaqusEntries]) -> tuple[np.ndarray, dict[str, tuple[
+        np.ndarray, np.ndarray]]]:
+    """The sorted distinct (node, dof) pairs of all labelled files, shape (n, 2), and each
+    file's row and column indices into it."""
+    parts = [part for e in entries.values() for part in (e.rows, e.cols)]
+    table, inverse = np.unique(np.concatenate(parts), axis=0, return_inverse=True)
     _check_size(len(table), len(table), None, "node/dof map of")
-    return table
-
-
-def _pair_index(table: np.ndarray, pairs: np.ndarray) -> np.ndarray:
-    """Row of each (node, dof) pair in the sorted ``table``."""
-    lo = int(table[:, 0].min())
-    span = int(table[:, 1].max()) + 1
-    keys = (table[:, 0] - lo) * span + table[:, 1]
-    return np.searchsorted(keys, (pairs[:, 0] - lo) * span + pairs[:, 1])
+    inverse = inverse.reshape(-1)
+    out: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+    start = 0
+    for key, e in entries.items():
+        k = len(e.values)
+        out[key] = (inverse[start:start + k], inverse[start + k:start + 2 * k])
+        start += 2 * k
+    return table, out
 
 
 def _assemble(i: np.ndarray, j: np.ndarray, values: np.ndarray, n: int,
@@ -715,8 +717,16 @@ def load_matrices(refs: Mapping[str, MatrixRef]) -> tuple[dict[str, Matrix],
             raw[key] = _read(ref)
         except ModelError as exc:
             raise ModelError(f"{ref.where}: {exc}") from None
-    labelled = [e for e in raw.values() if isinstance(e, _AbaqusEntries) and e.labelled]
-    table = _dof_table(labelled) if labelled else None
+    abaqus = {k: e for k, e in raw.items() if isinstance(e, _AbaqusEntries)}
+    labelled = {k: e for k, e in abaqus.items() if e.labelled}
+    if labelled and len(labelled) != len(abaqus):
+        one = next(k for k in labelled)
+        other = next(k for k in abaqus if k not in labelled)
+        raise ModelError(
+            f"{refs[other].where}: Abaqus lines 'row, column, value' (equation numbers) cannot be "
+            f"combined with node/dof lines ({refs[one].where}): the rows would not line up"
+        )
+    table, indices = _dof_map(labelled) if labelled else (None, {})
     out: dict[str, Matrix] = {}
     for key, item in raw.items():
         ref = refs[key]
@@ -727,7 +737,7 @@ def load_matrices(refs: Mapping[str, MatrixRef]) -> tuple[dict[str, Matrix],
             if item.labelled:
                 assert table is not None
                 n = len(table)
-                i, j = _pair_index(table, item.rows), _pair_index(table, item.cols)
+                i, j = indices[key]
             else:
                 n = int(max(item.rows.max(), item.cols.max()))
                 i, j = item.rows - 1, item.cols - 1
