@@ -48,8 +48,9 @@ Readers, and which are libraries:
   ``*MATRIX GENERATE`` + ``*MATRIX OUTPUT, FORMAT=MATRIX INPUT`` (the default) writes, e.g.
   ``jobname_STIF2.mtx``. Lines ``row, column, value`` (1-based global equation numbers, as we
   assume ``FORMAT=COORDINATE`` writes; not checked against an Abaqus installation) are read too,
-  with no node/DOF map; the size is then the largest equation number. Blank lines and lines
-  starting with ``**`` are skipped; duplicate entries are summed.
+  with no node/DOF map; the size is then the largest equation number. Fields are separated by
+  commas; blank lines and lines starting with ``*`` (``**`` comments) are skipped; duplicate
+  entries are summed.
 
   *Degrees of freedom.* The rows and columns of the matrix are the distinct (node, dof) pairs of
   **all** Abaqus files of the system (so ``M`` and ``Kp`` written with different DOF sets still
@@ -546,7 +547,7 @@ def _abaqus_line_error(path: Path) -> ModelError:
     with _open_binary(path) as fh:
         for number, raw in enumerate(fh, start=1):
             text = raw.decode("utf-8", "replace").strip()
-            if not text or text.startswith("**"):
+            if not text or text.startswith("*"):
                 continue
             fields = [f.strip() for f in text.split(",")]
             here = f"line {number} ({text[:60]!r})"
@@ -573,7 +574,7 @@ def _abaqus_line_error(path: Path) -> ModelError:
                 what = "dof numbers" if width == 5 else "equation numbers"
                 return ModelError(f"{here}: {what} must be >= 1")
     if width is None:
-        return ModelError("no matrix entries (only blank or '**' comment lines)")
+        return ModelError("no matrix entries (only blank lines and lines starting with '*')")
     return ModelError("cannot read the Abaqus matrix entries")  # pragma: no cover
 
 
@@ -584,7 +585,8 @@ def _read_abaqus_entries(path: Path) -> _AbaqusEntries:
     try:
         with _open_binary(path) as fh, warnings.catch_warnings():
             warnings.simplefilter("ignore", UserWarning)  # "input contained no data"
-            data = np.loadtxt(fh, delimiter=",", comments="**", ndmin=2, dtype=np.float64,
+            # one comment character keeps loadtxt in C ("**" would filter lines in Python)
+            data = np.loadtxt(fh, delimiter=",", comments="*", ndmin=2, dtype=np.float64,
                               encoding="utf-8")
     except (ValueError, UnicodeDecodeError):
         raise _abaqus_line_error(path) from None
@@ -606,20 +608,30 @@ def _read_abaqus_entries(path: Path) -> _AbaqusEntries:
     return _AbaqusEntries(rows, cols, values, labelled)
 
 
-def _dof_label(node: int, dof: int) -> str:
+def _dof_name(dof: int) -> str:
     if 1 <= dof <= 3:
-        return f"N{node}.u{dof}"
+        return f"u{dof}"
     if 4 <= dof <= 6:
-        return f"N{node}.ur{dof - 3}"
-    return f"N{node}.dof{dof}"
+        return f"ur{dof - 3}"
+    return f"dof{dof}"
+
+
+def _dof_labels(table: np.ndarray) -> tuple[str, ...]:
+    names = {int(d): _dof_name(int(d)) for d in np.unique(table[:, 1])}
+    return tuple(f"N{node}.{names[dof]}" for node, dof in table.tolist())
 
 
 def _dof_map(entries: Mapping[str, _AbaqusEntries]) -> tuple[np.ndarray, dict[str, tuple[
         np.ndarray, np.ndarray]]]:
     """The sorted distinct (node, dof) pairs of all labelled files, shape (n, 2), and each
     file's row and column indices into it."""
-    parts = [part for e in entries.values() for part in (e.rows, e.cols)]
-    table, inverse = np.unique(np.concatenate(parts), axis=0, return_inverse=True)
+    pairs = np.concatenate([part for e in entries.values() for part in (e.rows, e.cols)])
+    # rank nodes and dofs separately, so the combined key cannot overflow
+    nodes, node_rank = np.unique(pairs[:, 0], return_inverse=True)
+    dofs, dof_rank = np.unique(pairs[:, 1], return_inverse=True)
+    keys, inverse = np.unique(node_rank.reshape(-1).astype(np.int64) * len(dofs)
+                              + dof_rank.reshape(-1), return_inverse=True)
+    table = np.column_stack([nodes[keys // len(dofs)], dofs[keys % len(dofs)]])
     _check_size(len(table), len(table), None, "node/dof map of")
     inverse = inverse.reshape(-1)
     out: dict[str, tuple[np.ndarray, np.ndarray]] = {}
@@ -746,7 +758,7 @@ def load_matrices(refs: Mapping[str, MatrixRef]) -> tuple[dict[str, Matrix],
             raise ModelError(f"{ref.where}: {exc}") from None
     labels = None
     if table is not None:
-        labels = tuple(_dof_label(int(node), int(dof)) for node, dof in table)
+        labels = _dof_labels(table)
     return out, labels
 
 
