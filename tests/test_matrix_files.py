@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import inspect
 import json
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -18,12 +17,7 @@ from asymdesign.errors import ModelError
 from asymdesign.examples import friction_chain
 from asymdesign.files import load_system, read_matrix_file, read_system_file
 from asymdesign.files.matrices import MAX_DIMENSION, MAX_ENTRIES
-from asymdesign.system import System
 from helpers.cli import assert_one_line_error, run
-
-HAS_G = "G" in inspect.signature(System).parameters
-NEEDS_G = pytest.mark.skipif(not HAS_G, reason="System has no G= keyword yet (gyroscopic "
-                             "matrices land on main separately); G keys are refused until then")
 
 MM_HEADER = "%%MatrixMarket matrix coordinate real general\n"
 
@@ -276,23 +270,52 @@ def test_abaqus_equation_number_lines(tmp_path: Path) -> None:
 
 
 # ---------------------------------------------------------------------------------- G
-@NEEDS_G
-def test_g_inline_and_from_file(tmp_path: Path) -> None:  # pragma: no cover - until G lands
-    G = np.array([[0.0, 0.5], [-0.5, 0.0]])
-    sio.mmwrite(tmp_path / "G.mtx", sp.csr_matrix(G), symmetry="skew-symmetric")
-    base = {"M": "[[1.0, 0.0], [0.0, 2.0]]", "Kd": "[[0.4, 0.1], [0.1, 0.3]]",
-            "Kp": "[[3.0, -0.25], [-0.75, 2.0]]"}
-    from_file = load_system(_system_toml(tmp_path / "f.toml", **base, G=_ref("G.mtx")))
-    inline = load_system(_system_toml(tmp_path / "i.toml", **base, G=json.dumps(G.tolist())))
-    _same(from_file.G, G)
-    _same(inline.G, G)
+G2 = np.array([[0.0, 0.5], [-0.5, 0.0]])
+BASE2 = {"M": "[[1.0, 0.0], [0.0, 2.0]]", "Kd": "[[0.4, 0.1], [0.1, 0.3]]",
+         "Kp": "[[3.0, -0.25], [-0.75, 2.0]]"}
 
 
-@pytest.mark.skipif(HAS_G, reason="System takes G: the key is accepted")
-def test_g_refused_while_system_has_no_g(tmp_path: Path) -> None:
-    toml = _system_toml(tmp_path / "g.toml", M="[[1.0]]", Kd="[[1.0]]", Kp="[[1.0]]",
-                        G="[[0.0]]")
-    with pytest.raises(ModelError, match=r"g\.toml: G .*not supported"):
+def test_g_inline_and_from_files(tmp_path: Path) -> None:
+    sio.mmwrite(tmp_path / "G.mtx", sp.csr_matrix(G2), symmetry="skew-symmetric")
+    np.savez(tmp_path / "gyro.npz", G=G2)
+    sio.savemat(tmp_path / "gyro.mat", {"Omega": G2})
+    plain = load_system(_system_toml(tmp_path / "p.toml", **BASE2))
+    systems = [
+        load_system(_system_toml(tmp_path / "i.toml", **BASE2, G=json.dumps(G2.tolist()))),
+        load_system(_system_toml(tmp_path / "f.toml", **BASE2, G=_ref("G.mtx"))),
+        load_system(_system_toml(tmp_path / "n.toml", **BASE2, G=_ref("gyro.npz", array="G"))),
+        load_system(_system_toml(tmp_path / "m.toml", **BASE2,
+                                 G=_ref("gyro.mat", variable="Omega"))),
+    ]
+    for system in systems:
+        assert system.gyroscopic and not plain.gyroscopic
+        _same(system.G, G2)
+        # D = (Kd + Kd^T) / 2 of fl(Kd + G): equal up to the rounding of that sum
+        np.testing.assert_allclose(_dense(system.D), plain.Kd, rtol=0, atol=1e-16)
+    for system in systems[1:]:
+        _same(system.Kd, systems[0].Kd)  # every source gives the same damping matrix
+
+
+def test_g_in_an_npz_system_file(tmp_path: Path) -> None:
+    arrays = {k: np.array(json.loads(v)) for k, v in BASE2.items()}
+    np.savez(tmp_path / "s.npz", **arrays, G=G2)
+    system = load_system(tmp_path / "s.npz")
+    assert system.gyroscopic
+    _same(system.G, G2)
+
+
+def test_g_not_skew_from_a_file_names_the_file(tmp_path: Path) -> None:
+    np.savez(tmp_path / "gyro.npz", G=np.array([[0.0, 0.5], [0.5, 0.0]]))
+    toml = _system_toml(tmp_path / "g.toml", **BASE2, G=_ref("gyro.npz"))
+    with pytest.raises(ModelError, match=r"g\.toml: G file 'gyro\.npz': G \(the gyroscopic "
+                                         r"matrix\) is not skew-symmetric"):
+        load_system(toml)
+
+
+def test_system_errors_name_the_matrix_file(tmp_path: Path) -> None:
+    np.savez(tmp_path / "m.npz", M=np.array([[1.0, 0.0], [0.0, -2.0]]))
+    toml = _system_toml(tmp_path / "s.toml", M=_ref("m.npz"), Kd=BASE2["Kd"], Kp=BASE2["Kp"])
+    with pytest.raises(ModelError, match=r"s\.toml: M file 'm\.npz': M is not positive definite"):
         load_system(toml)
 
 

@@ -43,10 +43,10 @@ reader of :mod:`asymdesign.files`.
 
 from __future__ import annotations
 
-import inspect
 import json
 import math
 import os
+import re
 import tomllib
 import zipfile
 import zlib
@@ -331,7 +331,14 @@ def _system_from_mapping(data: Any, base: Path) -> SystemFile:
         loaded, labels = load_matrices(refs)
         mats.update(loaded)
         _check_shapes(mats, refs)
-    system = _build(mats, name)
+    try:
+        system = _build(mats, name)
+    except ModelError as exc:  # System's messages name the matrix; add the file it came from
+        text = str(exc)
+        named = [key for key in refs if re.search(rf"\b{key}\b", text)]
+        if not named:
+            raise
+        raise ModelError(f"{refs[named[0]].where}: {text}") from None
     return SystemFile(system, labels, {key: ref.path for key, ref in refs.items()})
 
 
@@ -353,13 +360,9 @@ def _check_shapes(mats: Mapping[str, Any], refs: Mapping[str, MatrixRef]) -> Non
 
 def _build(mats: Mapping[str, Any], name: str | None) -> System:
     """``System(M, Kd, Kp, name=...)``, with ``G=`` only when a G matrix was given."""
-    kwargs: dict[str, Any] = {"name": name}
     if "G" in mats:
-        if "G" not in inspect.signature(System).parameters:
-            raise ModelError("G (a gyroscopic matrix) is not supported by this version of "
-                             "asymdesign: System takes no G")
-        kwargs["G"] = mats["G"]
-    return System(mats["M"], mats["Kd"], mats["Kp"], **kwargs)
+        return System(mats["M"], mats["Kd"], mats["Kp"], G=mats["G"], name=name)
+    return System(mats["M"], mats["Kd"], mats["Kp"], name=name)
 
 
 def _load_npz(path: Path) -> System:
