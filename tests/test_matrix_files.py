@@ -419,12 +419,12 @@ BAD_FILES = [
     BadFile("mm_huge_dimension", "Kp", "d.mtx",
             _mm("d.mtx", "coordinate real general", f"{MAX_DIMENSION + 1} {MAX_DIMENSION + 1} 1\n"
                 "1 1 1\n"),
-            ("Kp file 'd.mtx'", "too large")),
+            ("Kp file 'd.mtx'", "too large to read", f"(at most {MAX_DIMENSION:,} rows")),
     BadFile("mm_huge_entries", "Kp", "e.mtx",
             _mm("e.mtx", "coordinate real general", f"100000 100000 {MAX_ENTRIES + 1}\n1 1 1\n"),
-            ("Kp file 'e.mtx'", "too many")),
+            ("Kp file 'e.mtx'", "too large to read", f"(at most {MAX_ENTRIES:,})")),
     BadFile("mm_huge_array", "Kp", "a.mtx", _mm("a.mtx", "array real general", "10000 10000\n1\n"),
-            ("Kp file 'a.mtx'", "too many")),
+            ("Kp file 'a.mtx'", "too large to read", "100,000,000 stored entries")),
     # Matrix Market body
     BadFile("mm_truncated", "Kp", "t.mtx", _text("t.mtx", MM_HEADER + "12 12 3\n1 1 1\n"),
             ("Kp file 't.mtx'", "cannot read the Matrix Market body", "Truncated")),
@@ -551,3 +551,30 @@ def test_abaqus_equation_numbers_and_node_dofs_do_not_mix(tmp_path: Path) -> Non
     with pytest.raises(ModelError, match=r"s\.toml: M file 'E\.mtx': Abaqus lines 'row, column, "
                                          r"value' .* cannot be combined with node/dof lines"):
         load_system(toml)
+
+
+def test_npy_header_size_is_checked_before_the_data(tmp_path: Path) -> None:
+    """A member whose .npy header declares 4e8 entries is refused; its data are never read."""
+    import io
+    import zipfile
+
+    header = io.BytesIO()
+    np.lib.format.write_array_header_1_0(
+        header, {"descr": "<f8", "fortran_order": False, "shape": (20000, 20000)})
+    with zipfile.ZipFile(tmp_path / "big.npz", "w") as archive:
+        archive.writestr("Kp.npy", header.getvalue())  # no data at all
+    _write_chain_mm(tmp_path)
+    toml = _chain_toml(tmp_path, Kp=_ref("big.npz"))
+    with pytest.raises(ModelError, match=r"Kp file 'big\.npz': array 'Kp' is too large to read: "
+                                         r"400,000,000 stored entries"):
+        load_system(toml)
+
+
+def test_abaqus_line_count_is_capped(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    from asymdesign.files import matrices
+
+    monkeypatch.setattr(matrices, "MAX_ENTRIES", 2)
+    monkeypatch.setattr(matrices, "_ABAQUS_SLACK_LINES", 0)
+    (tmp_path / "K.mtx").write_text(ABAQUS_STIF, encoding="utf-8")
+    with pytest.raises(ModelError, match="too large to read: 10 lines"):
+        read_matrix_file(tmp_path / "K.mtx")

@@ -119,6 +119,7 @@ _MM_BANNER = b"%%matrixmarket"
 _NPZ_ERRORS = (ValueError, OSError, EOFError, zipfile.BadZipFile, zlib.error)
 _SPARSE_NPZ = {"data", "indices", "indptr", "format", "shape"}
 _HEADER_LINE_LIMIT = 1 << 16
+_ABAQUS_SLACK_LINES = 1000  # comment and blank lines allowed beyond MAX_ENTRIES data lines
 
 Matrix = np.ndarray | sp.csr_matrix
 
@@ -256,13 +257,10 @@ def _open_binary(path: Path):
 
 def _check_size(rows: int, cols: int, entries: int | None, what: str) -> None:
     if rows > MAX_DIMENSION or cols > MAX_DIMENSION:
-        raise ModelError(
-            f"{what} {rows} x {cols} is too large (at most {MAX_DIMENSION:,} rows and columns)"
-        )
+        raise ModelError(f"{what}: {rows:,} x {cols:,} (at most {MAX_DIMENSION:,} rows and "
+                         "columns)")
     if entries is not None and entries > MAX_ENTRIES:
-        raise ModelError(
-            f"{what} {entries:,} stored entries is too many (at most {MAX_ENTRIES:,})"
-        )
+        raise ModelError(f"{what}: {entries:,} stored entries (at most {MAX_ENTRIES:,})")
 
 
 def _finite(matrix: Matrix) -> Matrix:
@@ -367,7 +365,7 @@ def _mm_header(path: Path) -> _MMHeader:
                          f"non-negative integers, got {text.decode('ascii', 'replace')!r})")
     rows, cols = sizes[0], sizes[1]
     entries = sizes[2] if want == 3 else rows * cols
-    _check_size(rows, cols, entries, "declared size")
+    _check_size(rows, cols, entries, "the size line declares a matrix too large to read")
     if layout == "coordinate" and entries > rows * cols:
         raise ModelError(f"declares {entries} entries, more than its {rows} x {cols} positions")
     return _MMHeader(layout, field, symmetry, rows, cols, entries)
@@ -426,7 +424,7 @@ def _read_mat(path: Path, given: str | None, key: str) -> MatrixData:
         raise ModelError(f"variable {variable!r} must be a 2-D matrix (got shape {shape})")
     rows, cols = shape
     _check_size(rows, cols, None if cls == "sparse" else rows * cols,
-                f"variable {variable!r} of")
+                f"variable {variable!r} is too large to read")
     try:
         value = sio.loadmat(path, variable_names=[variable])[variable]
     except Exception as exc:
@@ -485,7 +483,8 @@ def _read_npz(path: Path, member: str | None, key: str) -> MatrixData:
         member = _pick("array", files, member, key)
         shape, dtype = _npy_header(archive, member)
         if len(shape) == 2:
-            _check_size(shape[0], shape[1], shape[0] * shape[1], f"array {member!r} of shape")
+            _check_size(shape[0], shape[1], shape[0] * shape[1],
+                        f"array {member!r} is too large to read")
         try:
             value = archive[member]
         except _NPZ_ERRORS as exc:
@@ -506,7 +505,8 @@ def _read_sparse_npz(path: Path, archive: np.lib.npyio.NpzFile) -> MatrixData:
         raise ModelError(f"not a readable scipy.sparse archive ({exc})") from None
     if len(shape) != 2:
         raise ModelError(f"scipy.sparse archive of shape {shape} is not a matrix")
-    _check_size(shape[0], shape[1], int(np.prod(nnz_shape)), "scipy.sparse archive of")
+    _check_size(shape[0], shape[1], int(np.prod(nnz_shape)),
+                "the scipy.sparse archive is too large to read")
     try:
         value = sp.load_npz(path)
     except Exception as exc:
@@ -534,11 +534,12 @@ def _looks_like_matrix_market(path: Path) -> bool:
 
 
 def _count_lines(path: Path) -> int:
-    count = 0
+    count, last = 0, b"\n"
     with _open_binary(path) as fh:
         while chunk := fh.read(1 << 22):
             count += chunk.count(b"\n")
-    return count + 1
+            last = chunk[-1:]
+    return count + (last != b"\n")  # a last line without a newline counts too
 
 
 def _abaqus_line_error(path: Path) -> ModelError:
@@ -580,8 +581,8 @@ def _abaqus_line_error(path: Path) -> ModelError:
 
 def _read_abaqus_entries(path: Path) -> _AbaqusEntries:
     lines = _count_lines(path)
-    if lines > MAX_ENTRIES + 1000:
-        raise ModelError(f"{lines:,} lines is too many (at most {MAX_ENTRIES:,} entries)")
+    if lines > MAX_ENTRIES + _ABAQUS_SLACK_LINES:
+        raise ModelError(f"too large to read: {lines:,} lines (at most {MAX_ENTRIES:,} entries)")
     try:
         with _open_binary(path) as fh, warnings.catch_warnings():
             warnings.simplefilter("ignore", UserWarning)  # "input contained no data"
@@ -604,7 +605,8 @@ def _read_abaqus_entries(path: Path) -> _AbaqusEntries:
         rows, cols = ids[:, 0:2], ids[:, 2:4]
     else:
         rows, cols = ids[:, 0], ids[:, 1]
-        _check_size(int(ids.max()), int(ids.max()), len(values), "equation numbers up to")
+        _check_size(int(ids.max()), int(ids.max()), len(values),
+                    "the equation numbers describe a matrix too large to read")
     return _AbaqusEntries(rows, cols, values, labelled)
 
 
@@ -632,7 +634,7 @@ def _dof_map(entries: Mapping[str, _AbaqusEntries]) -> tuple[np.ndarray, dict[st
     keys, inverse = np.unique(node_rank.reshape(-1).astype(np.int64) * len(dofs)
                               + dof_rank.reshape(-1), return_inverse=True)
     table = np.column_stack([nodes[keys // len(dofs)], dofs[keys % len(dofs)]])
-    _check_size(len(table), len(table), None, "node/dof map of")
+    _check_size(len(table), len(table), None, "the node/dof map is too large")
     inverse = inverse.reshape(-1)
     out: dict[str, tuple[np.ndarray, np.ndarray]] = {}
     start = 0
