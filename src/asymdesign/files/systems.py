@@ -335,10 +335,11 @@ def _system_from_mapping(data: Any, base: Path) -> SystemFile:
         system = _build(mats, name)
     except ModelError as exc:  # System's messages name the matrix; add the file it came from
         text = str(exc)
-        named = [key for key in refs if re.search(rf"\b{key}\b", text)]
-        if not named:
+        found = {key: m.start() for key in refs if (m := re.search(rf"\b{key}\b", text))}
+        if not found:
             raise
-        raise ModelError(f"{refs[named[0]].where}: {text}") from None
+        first = min(found, key=found.__getitem__)  # the matrix the message names first
+        raise ModelError(f"{refs[first].where}: {text}") from None
     return SystemFile(system, labels, {key: ref.path for key, ref in refs.items()})
 
 
