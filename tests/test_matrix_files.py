@@ -571,10 +571,10 @@ def test_npy_header_size_is_checked_before_the_data(tmp_path: Path) -> None:
 
 
 def test_abaqus_line_count_is_capped(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """More lines than MAX_ENTRIES (plus 1000 for comments) are refused before parsing."""
     from asymdesign.files import matrices
 
     monkeypatch.setattr(matrices, "MAX_ENTRIES", 2)
-    monkeypatch.setattr(matrices, "_ABAQUS_SLACK_LINES", 0)
-    (tmp_path / "K.mtx").write_text(ABAQUS_STIF, encoding="utf-8")
-    with pytest.raises(ModelError, match="too large to read: 10 lines"):
+    (tmp_path / "K.mtx").write_text("1,1, 1,1, 1.0\n" * 1003, encoding="utf-8")
+    with pytest.raises(ModelError, match="too large to read: 1,003 lines"):
         read_matrix_file(tmp_path / "K.mtx")
