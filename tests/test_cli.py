@@ -312,3 +312,17 @@ def test_subprocess_broken_pipe_is_quiet() -> None:
     proc.stderr.close()
     assert proc.wait(timeout=120) == cli.EXIT_BROKEN_PIPE
     assert "Traceback" not in err and "BrokenPipeError" not in err
+
+
+def test_certify_skips_the_dense_exact_reference_above_its_size_limit(
+        capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch) -> None:
+    """A large model (a finite-element file) is certified without the dense QZ reference."""
+    import asymdesign.exact as exact
+
+    monkeypatch.setattr(exact, "COMPARE_EXACT_MAX_N", 2)
+    code, out, err = run(capsys, "certify", GRASP)  # n = 3 > 2
+    assert (code, err) == (0, "")
+    assert "exact: not computed (n = 3 > COMPARE_EXACT_MAX_N" in out
+    code, out, _ = run(capsys, "certify", GRASP, "--json")
+    data = strict_json(out)
+    assert data["exact"]["stable"] is None and data["best"]["certified"] is True

@@ -46,6 +46,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "ACCURATE_WHITENING_MAX_N",
+    "COMPARE_EXACT_MAX_N",
     "REFERENCE_RTOL",
     "AbscissaEstimate",
     "Comparison",
@@ -151,20 +152,23 @@ class Comparison:
     best : Certificate
         The strongest of them.
     spectral_abscissa : float
-    stable : bool
-        Exact verdict ``spectral_abscissa < 0``.
+        ``nan`` when not computed (``n > COMPARE_EXACT_MAX_N``).
+    stable : bool or None
+        Exact verdict ``spectral_abscissa < 0``; ``None`` when not computed.
     """
 
     n: int
     certificates: dict[str, Certificate]
     best: Certificate
     spectral_abscissa: float
-    stable: bool
+    stable: bool | None
 
     @property
     def consistent(self) -> bool:
-        """False if a certificate claims stability of an exactly unstable system (a bug)."""
-        return self.stable or not any(c.certified for c in self.certificates.values())
+        """False if a certificate claims stability of an exactly unstable system (a bug);
+        True when the exact reference was not computed."""
+        return self.stable is None or self.stable or not any(
+            c.certified for c in self.certificates.values())
 
     def to_dict(self) -> dict[str, Any]:
         """``criteria`` (keyed by criterion), ``proofs`` (keyed by proof method; each
@@ -189,8 +193,17 @@ def compare(system: System, *, rtol: float = DEFAULT_RTOL, proofs: bool = True) 
     certs = certificates(system, rtol=rtol, proofs=proofs)
     crit = [c for m, c in certs.items() if m in METHODS]
     proved = [c for m, c in certs.items() if m not in METHODS]
+    if system.n > COMPARE_EXACT_MAX_N:  # the dense reference would need (2n)^2 entries
+        return Comparison(system.n, certs, strongest(crit, proved), math.nan, None)
     sa = spectral_abscissa(system)
     return Comparison(system.n, certs, strongest(crit, proved), sa, sa < 0.0)
+
+
+#: :func:`compare` computes the dense exact spectral abscissa only up to this many degrees of
+#: freedom (QZ on the ``2n x 2n`` pencil: about 40 s and 1 GB at ``n = 4000``); above it the
+#: comparison reports ``spectral_abscissa = nan`` and ``stable = None`` (not computed), and
+#: the certificates (on the sparse path for large sparse systems) stand alone.
+COMPARE_EXACT_MAX_N = 2000
 
 
 # ---------------------------------------------------------------------------------------------

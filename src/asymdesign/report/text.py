@@ -112,12 +112,16 @@ def _comparison_lines(comparison: Comparison, *, file: str, name: str | None = N
     chosen = comparison.best if chosen is None else chosen
     label = f"{name} " if name else ""
     verdict = "stable" if comparison.stable else "not stable"
+    exact = (f"exact: spectral abscissa {fmt(comparison.spectral_abscissa)} -> {verdict}"
+             if comparison.stable is not None else
+             f"exact: not computed (n = {comparison.n} > COMPARE_EXACT_MAX_N; the dense "
+             "reference would not fit)")
     which = f"best ({chosen.method})" if requested == "best" else requested
     notes = [n for n in (gyroscopic_note(c) for c in comparison.certificates.values()
                          if c.proof is None) if n][:1]
     return [f"system {label}(n = {comparison.n}) from {file}", "",
             *comparison_table(comparison, chosen.method), "",
-            f"exact: spectral abscissa {fmt(comparison.spectral_abscissa)} -> {verdict}",
+            exact,
             f"method {which}: {chosen.verdict} -- {chosen.reason}",
             *(f"note: {n}" for n in notes)]
 
