@@ -26,7 +26,7 @@ from ..symbolic.parametric import ParametricSystem
 from ..system import System
 
 __all__ = ["AffineFamily", "LinearConstraints", "affine_parts", "damping_formation_errors",
-           "formation_error"]
+           "formation_error", "square_matrix"]
 
 _EPS = float(np.finfo(np.float64).eps)
 _TINY = float(np.finfo(np.float64).smallest_subnormal)
@@ -89,7 +89,9 @@ def damping_formation_errors(family: Any, X: Any) -> np.ndarray:
             + np.shape(family.Kd)[0] * k * _TINY)
 
 
-def _matrix(name: str, X: Any, n: int | None = None) -> np.ndarray:
+def square_matrix(name: str, X: Any, n: int | None = None) -> np.ndarray:
+    """``X`` as a read-only float64 square matrix (of shape ``(n, n)`` when ``n`` is given),
+    or ``ModelError`` naming ``name``: not numeric, not square, wrong shape, not finite."""
     try:
         A = np.array(X, dtype=np.float64)
     except (TypeError, ValueError) as exc:
@@ -148,7 +150,7 @@ class AffineFamily:
             # System built by at(x)
             base = System(M, M, K0)
         n = base.n
-        dirs = tuple(_matrix(f"K[{i}]", Ki, n) for i, Ki in enumerate(K))
+        dirs = tuple(square_matrix(f"K[{i}]", Ki, n) for i, Ki in enumerate(K))
         if not dirs:
             raise ModelError("an affine family needs at least one direction K_i")
         names = tuple(names) if names is not None else tuple(f"x{i}" for i in range(len(dirs)))
@@ -159,7 +161,7 @@ class AffineFamily:
             zero.setflags(write=False)
             damp = (zero,) * len(dirs)
         else:
-            damp = tuple(_matrix(f"D[{i}]", Di, n) for i, Di in enumerate(D))
+            damp = tuple(square_matrix(f"D[{i}]", Di, n) for i, Di in enumerate(D))
             if len(damp) != len(dirs):
                 raise ModelError(f"{len(damp)} damping direction(s) D for {len(dirs)} "
                                  "design variable(s): give one D_i per variable")
@@ -167,7 +169,7 @@ class AffineFamily:
         # M and Kd as entered (a skew part within the symmetry tolerance is charged by every
         # certificate of the family's systems, not dropped)
         set_(self, "M", np.asarray(base.entered("M")))
-        set_(self, "Kd", np.asarray(base.entered("Kd")) if fixed else _matrix("Kd", Kd, n))
+        set_(self, "Kd", np.asarray(base.entered("Kd")) if fixed else square_matrix("Kd", Kd, n))
         set_(self, "K0", np.asarray(base.Kp))
         set_(self, "K", dirs)
         set_(self, "names", names)

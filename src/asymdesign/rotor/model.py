@@ -24,6 +24,7 @@ from typing import Any
 
 import numpy as np
 
+from ..design.family import square_matrix
 from ..errors import ModelError
 from ..system import System
 
@@ -45,19 +46,6 @@ def check_speed(speed: Any) -> float:
     if not math.isfinite(w) or w < 0.0:
         raise ModelError(f"speed must be finite and >= 0 rad/s (got {w:g})")
     return w
-
-
-def _square(name: str, X: Any, n: int) -> np.ndarray:
-    try:
-        A = np.array(X, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise ModelError(f"{name} is not a numeric matrix ({exc})") from None
-    if A.shape != (n, n):
-        raise ModelError(f"{name} has shape {A.shape}, expected {(n, n)}")
-    if not np.all(np.isfinite(A)):
-        raise ModelError(f"{name} contains NaN or infinite entries")
-    A.setflags(write=False)
-    return A
 
 
 @dataclass(frozen=True)
@@ -97,7 +85,7 @@ class RotorModel:
                                  "'node3.x'")
         if len(set(dofs)) != n:
             raise ModelError("dof labels must be distinct")
-        G = _square("G (gyroscopic)", self.gyroscopic, n)
+        G = square_matrix("G (gyroscopic)", self.gyroscopic, n)
         scale = float(np.max(np.abs(G))) if G.size else 0.0
         if np.max(np.abs(G + G.T), initial=0.0) > 1e-12 * scale:
             raise ModelError("G (gyroscopic) must be skew-symmetric (G = -G^T)")
@@ -107,7 +95,7 @@ class RotorModel:
         for attr, label in (("mass", "M"), ("damping", "C"), ("stiffness", "K")):
             value = getattr(self, attr)
             if not callable(value):
-                set_(self, attr, _square(label, value, n))
+                set_(self, attr, square_matrix(label, value, n))
 
     # ------------------------------------------------------------------ matrices at a speed
     @property
@@ -126,7 +114,7 @@ class RotorModel:
             raise
         except Exception as exc:  # a library's error at this speed, named
             raise ModelError(f"{label}({w:g} rad/s) failed: {exc}") from None
-        return _square(f"{label}({w:g} rad/s)", out, self.n)
+        return square_matrix(f"{label}({w:g} rad/s)", out, self.n)
 
     def M(self, speed: float = 0.0) -> np.ndarray:
         """The mass matrix at ``speed`` (rad/s)."""
