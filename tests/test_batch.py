@@ -85,6 +85,26 @@ def test_matches_certify_hypothesis(seed: int, n: int, log_cond: float, factor: 
     assert_matches_certify(systems, strict=True)
 
 
+@pytest.mark.parametrize("n", [2, 3, 5])
+def test_matches_certify_gyroscopic(n: int) -> None:
+    """Gyroscopic items (a nonsymmetric Kd, tests/test_gyroscopic.py) beside symmetric ones:
+    figures (delta too) and verdicts as certify, the verdicts of the batch's own figures bit for
+    bit (tests/test_gyroscopic_batch.py has more)."""
+    from test_gyroscopic import random_mdgkn
+
+    rng = np.random.default_rng(400 + n)
+    systems = [random_mdgkn(rng, n, scale=10 ** rng.uniform(-1, 1)) for _ in range(60)]
+    systems += family(500 + n, n, 20, 1.0)
+    assert_matches_certify(systems, strict=True)
+    res = ad.certify_batch(*stack_systems(systems))
+    for i, s in enumerate(systems):
+        assert math.isclose(res.delta[i], ad.invariants(s).delta, rel_tol=1e-9)
+        certs = {m: _certificate(res.invariants(i), m, res.rtol) for m in METHODS}
+        for m in METHODS:
+            assert res.ratio[m][i] == certs[m].ratio and res.margin[m][i] == certs[m].margin
+            assert bool(res.certified[m][i]) is certs[m].certified
+
+
 @pytest.mark.parametrize("n", [1, 2, 3, 4, 6])
 def test_vectorized_verdicts_are_criteria_certificate(n: int) -> None:
     """Given the same figures, the vectorized logic is ``criteria._certificate`` bit for bit."""

@@ -63,7 +63,8 @@ from .criteria import (
     decide,
     invariants,
 )
-from .criteria.rounding import EPS
+from .criteria.kernels import one_norm
+from .criteria.rounding import EPS, damping_formation_error
 from .errors import ItemError, ModelError
 from .rigorous import batched_cholesky
 from .scaling import apply_exponents, equilibration_exponents, unscale
@@ -111,10 +112,15 @@ class BatchCertificates:
     n : int
         Degrees of freedom of every system.
     alpha, beta, gamma, gamma_d : ndarray, shape (N,)
-        ``lambda_min(Ks, M)``, ``lambda_min(Kd, M)``, ``||L^{-1} Ka L^{-T}||_2`` and
-        ``rho(Kd^{-1} Ka)`` (NaN for invalid items).
+        ``lambda_min(Ks, M)``, ``lambda_min(D, M)``, ``||L^{-1} Ka L^{-T}||_2`` and
+        ``rho(D^{-1} Ka)`` (NaN for invalid items), ``D`` the symmetric part of ``Kd``.
     err_alpha, err_beta, err_gamma, err_gamma_d : ndarray, shape (N,)
         Absolute rounding-error estimates (model of ``criteria``, see the module docstring).
+    delta, err_delta : ndarray, shape (N,)
+        ``||L^{-1} G L^{-T}||_2`` of the gyroscopic part ``G = (Kd - Kd^T)/2`` and its error
+        (both exactly 0 for items without one; NaN for invalid items); the criteria take
+        ``alpha - delta min(gamma / beta, gamma_d)`` for ``alpha`` (docs/theory.md,
+        "Gyroscopic systems").
     ratio, margin, certified, inconclusive, applicable, tolerance, admissible_scale : dict
         Keyed by the criteria's names (:attr:`methods`) and ``"best"``; arrays of shape (N,) with
         the meaning of the :class:`~asymdesign.criteria.Certificate` fields. Invalid items have
@@ -158,6 +164,8 @@ class BatchCertificates:
     best_code: np.ndarray
     status: np.ndarray
     damping_definite: np.ndarray
+    delta: np.ndarray
+    err_delta: np.ndarray
     methods: tuple[str, ...] = ()
     evaluated: tuple[Criterion, ...] = field(default=(), repr=False, compare=False)
 
@@ -195,7 +203,8 @@ class BatchCertificates:
         i = self._index(i)
         return Invariants(*(float(getattr(self, k)[i]) for k in (
             "alpha", "beta", "gamma", "gamma_d", "err_alpha", "err_beta", "err_gamma",
-            "err_gamma_d")), damping_definite=bool(self.damping_definite[i]))
+            "err_gamma_d")), damping_definite=bool(self.damping_definite[i]),
+            delta=float(self.delta[i]), err_delta=float(self.err_delta[i]))
 
     def __getitem__(self, i: int) -> Certificate:
         """The ordinary ``Certificate`` of item ``i`` for :attr:`method` (``"best"``: the winner).
@@ -215,7 +224,7 @@ class BatchCertificates:
         """Plain-Python lists (floats may be NaN/inf; see ``asymdesign.files.dumps_json``)."""
         out: dict[str, Any] = {"method": self.method, "rtol": self.rtol, "n": self.n}
         for key in ("alpha", "beta", "gamma", "gamma_d", "err_alpha", "err_beta", "err_gamma",
-                    "err_gamma_d"):
+                    "err_gamma_d", "delta", "err_delta"):
             out[key] = getattr(self, key).tolist()
         for key in ("ratio", "margin", "certified", "inconclusive", "applicable", "tolerance",
                     "admissible_scale"):
@@ -250,18 +259,21 @@ class BatchCertificates:
 # ---------------------------------------------------------------------------------------------
 def certify_batch(M: Any, Kd: Any, Kp: Any, method: str = "best", *,
                   rtol: float = DEFAULT_RTOL, invalid: str = "raise",
-                  input_error: Any = None) -> BatchCertificates:
+                  input_error: Any = None, G: Any = None) -> BatchCertificates:
     """Certify ``N`` systems ``M[k] p'' + Kd[k] p' + Kp[k] p = 0`` at once (vectorized).
 
     Parameters
     ----------
     M, Kd, Kp : array_like, shape (N, n, n) or (n, n)
         Stacks of matrices; a single ``(n, n)`` matrix (or a stack of one) is shared by every
-        item. ``M`` and ``Kd`` must be symmetric entrywise,
-        ``|A_ij - A_ji| <= 1e-10 sqrt(|A_ii A_jj|)`` (the rule of ``System``; they are used
-        symmetrized); ``M`` positive definite (Cholesky), ``Kd`` positive semidefinite (the
-        rule of ``System``, :data:`asymdesign.system.SEMIDEFINITE_RTOL`). Items whose ``Kd``
-        is only semidefinite are valid, with every criterion "not applicable".
+        item. ``M`` must be symmetric entrywise, ``|M_ij - M_ji| <= 1e-10 sqrt(|M_ii M_jj|)``
+        (the rule of ``System``; used symmetrized), and positive definite (Cholesky). ``Kd``
+        is any real matrix whose symmetric part ``D = (Kd + Kd^T)/2`` is positive
+        semidefinite (the rule of ``System``, :data:`asymdesign.system.SEMIDEFINITE_RTOL`);
+        per item as ``System`` decides, a skew part within that symmetry tolerance is rounding
+        (used symmetrized, the removed part charged) and a larger one the gyroscopic part
+        ``G = (Kd - Kd^T)/2`` (docs/theory.md, "Gyroscopic systems"). Items whose ``D`` is
+        only semidefinite are valid, with every criterion "not applicable".
     method : str
         ``"best"`` or a registered criterion (:data:`asymdesign.METHODS`): the method of
         ``result[i]`` and of ``result.verdict()``; all criteria are computed.
@@ -277,7 +289,12 @@ def certify_batch(M: Any, Kd: Any, Kp: Any, method: str = "best", *,
         ``{"Ks": ..., "Kd": ..., "Ka": ...}``: per-item (shape ``(N,)`` or scalar) bounds on the
         spectral norms of the errors of those matrices, in the system's units (the fields of
         :class:`~asymdesign.criteria.InputUncertainty`), e.g. the rounding of matrices formed from
-        other data; charged as by :func:`asymdesign.certify`.
+        other data; charged as by :func:`asymdesign.certify`. A key ``"G"`` bounds a skew
+        (gyroscopic) error of the damping (``InputUncertainty.G``).
+    G : array_like, shape (N, n, n) or (n, n), optional
+        Gyroscopic matrices given apart (skew-symmetric, ``|G_ij + G_ji| <= 1e-10 max|G|``
+        per item, as ``System(..., G=)``): the damping of item ``k`` is then
+        ``fl(Kd[k] + G[k])``.
 
     Returns
     -------
@@ -302,7 +319,7 @@ def certify_batch(M: Any, Kd: Any, Kp: Any, method: str = "best", *,
         raise ModelError(f"method: unknown method {method!r}; choose one of "
                          f"{', '.join(BATCH_METHODS)}")
     result, _ = evaluate(M, Kd, Kp, rtol=rtol, invalid=invalid, method=method,
-                         input_error=input_error)
+                         input_error=input_error, G=G)
     return result
 
 
@@ -311,13 +328,15 @@ def certify_batch(M: Any, Kd: Any, Kp: Any, method: str = "best", *,
 # ---------------------------------------------------------------------------------------------
 def evaluate(M: Any, Kd: Any, Kp: Any, *, rtol: float = DEFAULT_RTOL, invalid: str = "raise",
              method: str = "best", abscissa: bool = False, size: int | None = None,
-             input_error: Any = None) -> tuple[BatchCertificates, np.ndarray | None]:
+             input_error: Any = None, G: Any = None
+             ) -> tuple[BatchCertificates, np.ndarray | None]:
     """:func:`certify_batch` plus, with ``abscissa=True``, the spectral abscissa of every item.
 
     The abscissa is the largest real part of the eigenvalues of the mass-whitened first-order
     matrix ``[[0, I], [-Kp~, -Kd~]]`` (``np.linalg.eigvals`` on the stack), i.e.
     ``exact.spectral_abscissa(system, algorithm="whitened")``; NaN for invalid items. ``size``
-    forces ``N`` (every stack must then hold 1 or ``size`` matrices).
+    forces ``N`` (every stack must then hold 1 or ``size`` matrices). ``G``: gyroscopic
+    matrices given apart, as in :func:`certify_batch`.
     """
     if invalid not in ("raise", "mark"):
         raise ModelError(f"invalid: must be 'raise' or 'mark' (got {invalid!r})")
@@ -325,6 +344,8 @@ def evaluate(M: Any, Kd: Any, Kp: Any, *, rtol: float = DEFAULT_RTOL, invalid: s
         raise ModelError(f"rtol must be a finite non-negative number (got {rtol!r})")
     rtol = float(rtol)
     raw = {"M": _as_stack("M", M), "Kd": _as_stack("Kd", Kd), "Kp": _as_stack("Kp", Kp)}
+    if G is not None:
+        raw["G"] = _as_stack("G", G)
     n = raw["M"].shape[-1]
     if n == 0:
         raise ModelError("M is empty: a system needs at least one degree of freedom")
@@ -361,24 +382,38 @@ def _block(raw: dict[str, np.ndarray], stacked: dict[str, bool], N: int, offset:
     n = raw["M"].shape[-1]
     status = np.zeros(N, dtype=np.int8)
     mats, skew = {}, {}
+    stacked = dict(stacked)
     for key, A in raw.items():
         mats[key] = _finite(key, A, N, stacked[key], offset, status, invalid)
+    if "G" in mats:  # given apart: the damping is fl(Kd + G), as System(..., G=G)
+        _check_skew(mats.pop("G"), mats, stacked, offset)
     entered = dict(mats)
-    for key in ("M", "Kd"):
-        mats[key], skew[key] = _symmetrize(key, mats[key], stacked[key], offset)
+    mats["M"], skew["M"] = _symmetrize("M", mats["M"], stacked["M"], offset)
+    mats["Kd"], skew["Kd"], G = _split_damping(mats["Kd"])
+    gyro = np.zeros(N, dtype=bool) if G is None else np.broadcast_to(
+        np.any(G != 0, axis=(1, 2)), (N,)).copy()
     with np.errstate(all="ignore"):
         if N == 0:
             fig = {k: np.zeros(0, dtype=bool if k.startswith("ok_") else np.float64)
                    for k in _FIGURES}
             fig["s"] = fig["k_max"] = np.zeros(0, dtype=np.int64)
+            fig["delta"] = fig["err_delta"] = np.zeros(0)
             kp_w = kd_w = None
+            d_form = None
         else:
-            scaled = _equilibrate(mats, N)
+            scaled = _equilibrate(mats, N, entered["Kd"], G)
             if n <= 2:
                 fig, kp_w, kd_w = small_figures(scaled, n, abscissa)
             else:
                 fig, kp_w, kd_w = general_figures(scaled, n, abscissa)
             fig["s"], fig["k_max"] = scaled["s"], scaled["k_max"]
+            d_form = None
+            if G is not None:  # the formation error of D = fl((Kd + Kd^T)/2), as criteria
+                d_form = np.where(gyro, damping_formation_error(one_norm(scaled["Kd"])), 0.0)
+                for key in ("delta", "err_delta"):
+                    fig[key] = np.where(gyro, fig[key], 0.0)
+            else:
+                fig["delta"] = fig["err_delta"] = np.zeros(N)
     ok = {key: np.broadcast_to(fig.pop(f"ok_{key}"), (N,)).copy() for key in ("M", "Kd")}
     redo = np.broadcast_to(fig.pop("redo", False), (N,)).copy()
     s, k_max = fig.pop("s"), fig.pop("k_max")
@@ -409,8 +444,8 @@ def _block(raw: dict[str, np.ndarray], stacked: dict[str, bool], N: int, offset:
                           f"is not {what} (smallest eigenvalue {lam:.3g})")
     status[bad["Kd"]] = STATUS_KD
     status[bad["M"]] = STATUS_M
-    if input_error is not None and N:
-        _charge(fig, input_error, s, k_max, m_inv, d_inv)
+    if (input_error is not None or d_form is not None) and N:
+        _charge(fig, input_error, s, k_max, m_inv, d_inv, d_form, gyro)
     _unscale_figures(fig, s)
     definite = ~semi
     _semidefinite_figures(fig, semi & ~bad["M"])
@@ -420,7 +455,7 @@ def _block(raw: dict[str, np.ndarray], stacked: dict[str, bool], N: int, offset:
     redo &= status == STATUS_OK
     for i in np.flatnonzero(redo):
         _per_system(fig, entered, i, input_error, definite)
-    figures = ("alpha", "beta", "gamma", "gamma_d")
+    figures = ("alpha", "beta", "gamma", "gamma_d", "delta")
     finite = [np.isfinite(fig[k]) | ((k == "gamma_d") & ~definite) for k in figures]
     nonfinite = ~np.all(finite, axis=0) & (status == STATUS_OK)
     if invalid == "raise" and np.any(nonfinite):
@@ -476,42 +511,62 @@ def _semidefinite_figures(fig: dict[str, np.ndarray], rows: np.ndarray) -> None:
     fig["err_gamma_d"][rows] = np.inf
 
 
-def _equilibrate(mats: dict[str, np.ndarray], N: int) -> dict[str, np.ndarray]:
+def _equilibrate(mats: dict[str, np.ndarray], N: int, damping: np.ndarray,
+                 G: np.ndarray | None = None) -> dict[str, np.ndarray]:
     """The exactly equilibrated stacks (:func:`asymdesign.scaling.equilibration_exponents`),
-    broadcast to ``N`` items, and the time exponents ``s``."""
+    broadcast to ``N`` items, and the time exponents ``s``. The exponents come from the whole
+    damping ``damping`` (``D + G`` as entered, as ``criteria``); ``mats["Kd"]`` (its symmetric
+    part) and ``G`` are scaled alike."""
     n = mats["M"].shape[-1]
     full = {key: np.broadcast_to(A, (N, n, n)) for key, A in mats.items()}
-    k, s = equilibration_exponents(full["M"], full["Kd"], full["Kp"])
+    k, s = equilibration_exponents(full["M"], np.broadcast_to(damping, (N, n, n)), full["Kp"])
     M, Kd, Kp = apply_exponents(full["M"], full["Kd"], full["Kp"], k, s)
-    return {"M": M, "Kd": Kd, "Kp": Kp, "s": s, "k_max": k.max(axis=1)}
+    out = {"M": M, "Kd": Kd, "Kp": Kp, "s": s, "k_max": k.max(axis=1)}
+    if G is not None:
+        zero = np.zeros((1, 1, 1))
+        out["G"] = apply_exponents(zero, np.broadcast_to(G, (N, n, n)), zero, k, s)[1]
+    return out
 
 
-def _charge(fig: dict[str, np.ndarray], input_error: dict[str, np.ndarray], s: np.ndarray,
-            k_max: np.ndarray, m_inv: np.ndarray, d_inv: np.ndarray) -> None:
+def _charge(fig: dict[str, np.ndarray], input_error: dict[str, np.ndarray] | None,
+            s: np.ndarray, k_max: np.ndarray, m_inv: np.ndarray, d_inv: np.ndarray,
+            d_form: np.ndarray | None = None, gyro: np.ndarray | None = None) -> None:
     """Charge per-item input errors (system units) to the scaled figures' errors, in place
-    (:func:`asymdesign.criteria.charge_input_error`; ``||D E D|| <= 4^k_max ||E||``)."""
+    (:func:`asymdesign.criteria.charge_input_error`; ``||D E D|| <= 4^k_max ||E||``), with
+    ``d_form`` (scaled units) the formation error of the symmetric damping of gyroscopic items
+    added to the ``Kd`` error. Without ``input_error`` only the items ``gyro`` are charged
+    (as ``criteria``, which charges nothing when there is nothing to charge)."""
     k2 = 2 * k_max
+    zero = np.zeros(len(s))
     with np.errstate(over="ignore"):
-        e = {"Ks": np.ldexp(input_error["Ks"], 2 * s + k2),
-             "Kd": np.ldexp(input_error["Kd"], s + k2),
-             "Ka": np.ldexp(input_error["Ka"], 2 * s + k2)}
+        if input_error is None:
+            e = {"Ks": zero, "Kd": zero, "Ka": zero, "G": zero}
+        else:
+            e = {"Ks": np.ldexp(input_error["Ks"], 2 * s + k2),
+                 "Kd": np.ldexp(input_error["Kd"], s + k2),
+                 "Ka": np.ldexp(input_error["Ka"], 2 * s + k2),
+                 "G": np.ldexp(input_error["G"], s + k2)}
+    if d_form is not None:
+        e["Kd"] = e["Kd"] + d_form
     errs = charge_input_error(fig["alpha"], fig["beta"], fig["gamma"], fig["gamma_d"],
                               fig["err_alpha"], fig["err_beta"], fig["err_gamma"],
-                              fig["err_gamma_d"], e["Ks"], e["Kd"], e["Ka"], 0.0, m_inv, d_inv)
+                              fig["err_gamma_d"], e["Ks"], e["Kd"], e["Ka"], e["G"], m_inv,
+                              d_inv)
     for key, err in zip(("err_alpha", "err_beta", "err_gamma", "err_gamma_d"), errs,
                         strict=True):
-        fig[key] = np.asarray(err, dtype=np.float64)
+        err = np.asarray(err, dtype=np.float64)
+        fig[key] = err if input_error is not None else np.where(gyro, err, fig[key])
 
 
 def _input_errors(input_error: Any, N: int) -> dict[str, np.ndarray] | None:
-    """``{"Ks", "Kd", "Ka"}`` arrays of shape ``(N,)`` (finite, >= 0) or ``None``."""
+    """``{"Ks", "Kd", "Ka", "G"}`` arrays of shape ``(N,)`` (finite, >= 0) or ``None``."""
     if input_error is None:
         return None
-    if not isinstance(input_error, dict) or set(input_error) - {"Ks", "Kd", "Ka"}:
-        raise ModelError("input_error: a mapping with keys 'Ks', 'Kd', 'Ka' (arrays of "
+    if not isinstance(input_error, dict) or set(input_error) - {"Ks", "Kd", "Ka", "G"}:
+        raise ModelError("input_error: a mapping with keys 'Ks', 'Kd', 'Ka', 'G' (arrays of "
                          "spectral-norm bounds, one per item)")
     out = {}
-    for key in ("Ks", "Kd", "Ka"):
+    for key in ("Ks", "Kd", "Ka", "G"):
         v = np.broadcast_to(np.asarray(input_error.get(key, 0.0), dtype=np.float64), (N,))
         if not np.all(np.isfinite(v) & (v >= 0)):
             raise ModelError(f"input_error[{key!r}] must be finite and >= 0")
@@ -524,6 +579,9 @@ def _unscale_figures(fig: dict[str, np.ndarray], s: np.ndarray) -> None:
     (:func:`asymdesign.scaling.unscale`; a figure out of range becomes infinite)."""
     for key, power in (("alpha", 2), ("beta", 1), ("gamma", 2), ("gamma_d", 1)):
         fig[key], fig[f"err_{key}"] = unscale(fig[key], fig[f"err_{key}"], power, s)
+    none = (fig["delta"] == 0.0) & (fig["err_delta"] == 0.0)  # no gyroscopic part: none in
+    dl, ddl = unscale(fig["delta"], fig["err_delta"], 1, s)    # any units (unscale_invariants)
+    fig["delta"], fig["err_delta"] = np.where(none, 0.0, dl), np.where(none, 0.0, ddl)
 
 
 def _item(entered: dict[str, np.ndarray], i: int) -> System:
@@ -543,14 +601,14 @@ def _per_system(fig: dict[str, np.ndarray], entered: dict[str, np.ndarray], i: i
     try:
         inv = invariants(_item(entered, i), e, path="dense")
     except ModelError:
-        for key in _FIGURES[:8]:
+        for key in (*_FIGURES[:8], "delta", "err_delta"):
             fig[key][i] = np.inf
         return
     for key, value in inv.to_dict().items():
         if key == "damping_definite":
             if definite is not None:
                 definite[i] = value
-        elif key in fig:  # delta: batch items have no gyroscopic part
+        else:
             fig[key][i] = value
 
 
@@ -614,8 +672,66 @@ def _finite(key: str, A: np.ndarray, N: int, stacked: bool, offset: int, status:
                           f"contains NaN or infinite entries (first at entry {entry})")
     status[np.broadcast_to(bad, status.shape) & (status == STATUS_OK)] = STATUS_NONFINITE
     A = A.copy()
-    A[bad] = np.eye(A.shape[-1]) if key != "Kp" else 0.0
+    A[bad] = np.eye(A.shape[-1]) if key not in ("Kp", "G") else 0.0
     return A
+
+
+def _skew_ratios(A: np.ndarray, rows: np.ndarray) -> np.ndarray:
+    """``max |A_ij - A_ji| / sqrt(|A_ii A_jj|)`` of the items ``rows`` (the rule of
+    ``system._skew_ratio``: non-positive diagonals compared against ``max|A|``, or 1 for a zero
+    matrix)."""
+    n = A.shape[-1]
+    X = A[rows]
+    S = X - np.swapaxes(X, 1, 2)
+    diag = np.abs(np.diagonal(X, axis1=1, axis2=2))
+    fallback = np.abs(X).reshape(rows.size, n * n).max(axis=1)
+    fallback = np.where(fallback > 0, fallback, 1.0)
+    d = np.sqrt(np.where(diag > 0, diag, fallback[:, None]))
+    return np.abs(S / (d[:, :, None] * d[:, None, :])).reshape(rows.size, n * n).max(axis=1)
+
+
+def _split_damping(A: np.ndarray) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None]:
+    """``(D, removed, G)`` of a damping stack, item by item as ``System`` decides: a skew part
+    within ``SYMMETRY_RTOL`` (:func:`_skew_ratios`) is rounding (``removed``, charged by the
+    per-system path), a larger one the gyroscopic part ``G = (Kd - Kd^T)/2``; ``D = (Kd +
+    Kd^T)/2`` either way (the operations of ``System``). ``None`` for an all-zero part."""
+    At = np.swapaxes(A, 1, 2)
+    skew = A - At
+    B = A.shape[0]
+    rows = np.flatnonzero(np.any(skew != 0, axis=(1, 2))) if B else np.zeros(0, dtype=int)
+    if not rows.size:
+        return A, None, None
+    gyro = np.zeros(B, dtype=bool)
+    gyro[rows] = _skew_ratios(A, rows) > SYMMETRY_RTOL
+    half = 0.5 * skew
+    removed = np.where(gyro[:, None, None], 0.0, half)
+    G = np.where(gyro[:, None, None], half, 0.0)
+    return (0.5 * (A + At), removed if np.any(removed) else None,
+            G if np.any(gyro) else None)
+
+
+def _check_skew(G: np.ndarray, mats: dict[str, np.ndarray], stacked: dict[str, bool],
+                offset: int) -> None:
+    """``G`` given apart must be skew per item, ``|G_ij + G_ji| <= SYMMETRY_RTOL max|G|``
+    (the rule of ``System``); ``mats["Kd"]`` becomes ``fl(Kd + G)`` (in place)."""
+    B, n = G.shape[0], G.shape[-1]
+    scale = np.abs(G).reshape(B, n * n).max(axis=1) if B else np.zeros(0)
+    worst = np.abs(G + np.swapaxes(G, 1, 2)).reshape(B, n * n).max(axis=1) if B else scale
+    bad = worst > SYMMETRY_RTOL * scale
+    if np.any(bad):
+        k = int(np.argmax(bad))
+        raise _item_error("G", offset + k, stacked["G"],
+                          f"(the gyroscopic matrix) is not skew-symmetric (max |G_ij + G_ji| / "
+                          f"max |G| = {worst[k] / scale[k]:.3g} > tolerance "
+                          f"{SYMMETRY_RTOL:.3g}); a symmetric damping part belongs in Kd")
+    with np.errstate(over="ignore", invalid="ignore"):
+        total = mats["Kd"] + G
+    if not np.all(np.isfinite(total)):
+        k = int(np.argmax(~np.isfinite(total).reshape(total.shape[0], -1).all(axis=1)))
+        raise _item_error("Kd", offset + k, stacked["Kd"] or stacked["G"],
+                          "+ G overflows the float64 range")
+    mats["Kd"] = total
+    stacked["Kd"] = stacked["Kd"] or stacked["G"]
 
 
 def _symmetrize(key: str, A: np.ndarray, stacked: bool, offset: int = 0
@@ -628,15 +744,10 @@ def _symmetrize(key: str, A: np.ndarray, stacked: bool, offset: int = 0
     """
     At = np.swapaxes(A, 1, 2)
     skew = A - At
-    B, n = A.shape[0], A.shape[-1]
+    B = A.shape[0]
     rows = np.flatnonzero(np.any(skew != 0, axis=(1, 2))) if B else np.zeros(0, dtype=int)
     if rows.size:
-        S, X = skew[rows], A[rows]
-        diag = np.abs(np.diagonal(X, axis1=1, axis2=2))
-        fallback = np.abs(X).reshape(rows.size, n * n).max(axis=1)
-        fallback = np.where(fallback > 0, fallback, 1.0)
-        d = np.sqrt(np.where(diag > 0, diag, fallback[:, None]))
-        worst = np.abs(S / (d[:, :, None] * d[:, None, :])).reshape(rows.size, n * n).max(axis=1)
+        worst = _skew_ratios(A, rows)
         bad = worst > SYMMETRY_RTOL
         if np.any(bad):
             k = int(np.argmax(bad))
@@ -648,13 +759,18 @@ def _symmetrize(key: str, A: np.ndarray, stacked: bool, offset: int = 0
 
 
 # ----------------------------------------------------------------------------- verdicts
-def batch_verdicts(a, da, b, db, g, dg, gd, dgd, rtol: float) -> dict[str, dict[str, np.ndarray]]:
+def batch_verdicts(a, da, b, db, g, dg, gd, dgd, rtol: float, dl=0.0, ddl=0.0
+                   ) -> dict[str, dict[str, np.ndarray]]:
     """Every registered criterion's interval (:func:`asymdesign.criteria.evaluate`) and the one
     verdict rule (:func:`asymdesign.criteria.decide`) for every item: the per-system computation
-    on arrays. Under ``np.errstate(all="ignore")``."""
+    on arrays, with ``alpha`` reduced by the gyroscopic figure ``dl +- ddl`` where it is nonzero
+    (:func:`asymdesign.criteria.criterion_interval`). Under ``np.errstate(all="ignore")``."""
     out = {}
+    if not (np.any(np.asarray(dl) != 0.0) or np.any(np.asarray(ddl) != 0.0)):
+        dl = ddl = 0.0  # no gyroscopic item: exactly the symmetric-damping computation
     for criterion in criteria():
-        ratio, lo, hi, margin = criterion_interval(criterion, a, da, b, db, g, dg, gd, dgd)
+        ratio, lo, hi, margin = criterion_interval(criterion, a, da, b, db, g, dg, gd, dgd,
+                                                   dl, ddl)
         out[criterion.name] = decide(a, da, ratio, lo, hi, margin, rtol)
     return out
 
@@ -689,7 +805,7 @@ def _assemble(fig: dict[str, np.ndarray], status: np.ndarray, n: int, rtol: floa
             f = {k: v[a:a + _BLOCK] for k, v in fig.items()}
             blocks.append(batch_verdicts(f["alpha"], f["err_alpha"], f["beta"], f["err_beta"],
                                     f["gamma"], f["err_gamma"], f["gamma_d"], f["err_gamma_d"],
-                                    rtol))
+                                    rtol, f["delta"], f["err_delta"]))
     names = tuple(per_name for per_name in blocks[0])
     evaluated = tuple(c for c in criteria() if c.name in names)
     per = {m: {k: np.concatenate([blk[m][k] for blk in blocks]) for k in _FIELDS}
@@ -723,7 +839,7 @@ def _assemble(fig: dict[str, np.ndarray], status: np.ndarray, n: int, rtol: floa
     return BatchCertificates(
         method=method, rtol=rtol, n=n,
         **{k: fig[k] for k in ("alpha", "beta", "gamma", "gamma_d", "err_alpha", "err_beta",
-                               "err_gamma", "err_gamma_d")},
+                               "err_gamma", "err_gamma_d", "delta", "err_delta")},
         **{k: {m: per[m][k] for m in (*names, BEST)} for k in _FIELDS},
         best_code=best, status=status, damping_definite=definite, methods=names,
         evaluated=evaluated,
@@ -731,7 +847,9 @@ def _assemble(fig: dict[str, np.ndarray], status: np.ndarray, n: int, rtol: floa
 
 
 def stack_systems(systems: Sequence[Any]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``(M, Kd, Kp)`` stacks of a sequence of dense :class:`~asymdesign.system.System` s."""
+    """``(M, Kd, Kp)`` stacks of a sequence of dense :class:`~asymdesign.system.System` s (as
+    entered: a gyroscopic system's ``Kd`` is its whole damping ``D + G``, which
+    :func:`certify_batch` splits as ``System`` does)."""
     from .system import as_dense
 
     if not systems:

@@ -23,6 +23,13 @@ Algorithms by size (every path whitens with the Cholesky factor ``M = L L^T`` an
     Batched ``eigvalsh`` of the whitened stacks; skew norms from the top eigenvalue of
     ``S^T S`` with ``S`` scaled by ``max|S|`` (:func:`asymdesign.criteria.kernels.skew_norm`).
 
+Gyroscopic damping. With a key ``"G"`` in the stacks (the skew part of a nonsymmetric damping,
+``"Kd"`` then being its symmetric part ``D``), the kernels also return ``delta =
+||L^{-1} G L^{-T}||_2`` and its error (:func:`asymdesign.criteria.rounding.delta_error`, the
+bound of the dense per-system path), by the closed forms of ``gamma`` (``n = 2``: ``|g| / det L``;
+``n = 3``: the axial vector) or the batched skew norm (``n >= 4``); the abscissa's whitened
+damping is then ``L^{-1} (D + G) L^{-T}``.
+
 Cholesky factors for ``n >= 3`` come from batched LAPACK ``potrf``
 (``np.linalg.cholesky``, the routine :class:`~asymdesign.system.System` uses), so an item is
 refused exactly when ``System`` would refuse it. Whitening uses batched forward substitution
@@ -37,7 +44,7 @@ import math
 import numpy as np
 
 from .criteria.kernels import eigvalsh, frobenius_norm, one_norm, skew_norm
-from .criteria.rounding import EPS, figure_errors
+from .criteria.rounding import EPS, delta_error, figure_errors
 from .rigorous import batched_cholesky, lambda_min_lower_bound, lambda_min_lower_bound_2x2
 
 __all__ = ["SOA_MAX_N", "general_figures", "small_figures", "stacked_abscissa"]
@@ -114,6 +121,8 @@ def small_figures(mats: dict[str, np.ndarray], n: int, abscissa: bool):
         fig = figure_errors(n, alpha, beta, zero, zero, m_inv, d_inv, np.abs(m), np.abs(d),
                             np.abs(p), zero, np.abs(alpha), np.abs(beta), zero, zero)
         fig.update(ok_M=okM, ok_Kd=okD)
+        if "G" in mats:  # a 1 x 1 skew matrix is zero
+            fig.update(delta=zero, err_delta=zero)
         return fig, alpha[:, None, None], beta[:, None, None]
     l00, l10, l11, okM = _chol2(M[0, 0], M[1, 0], M[1, 1])
     r00, _, r11, okD = _chol2(Kd[0, 0], Kd[1, 0], Kd[1, 1])
@@ -144,11 +153,20 @@ def small_figures(mats: dict[str, np.ndarray], n: int, abscissa: bool):
     fig.update(ok_M=okM, ok_Kd=okD,
                redo=(_out_of_range(l00 * l11) | _out_of_range(r00 * r11)
                      | _det_unsafe(sa, sb, sc) | _det_unsafe(da, db, dc)))
+    gw = None
+    if "G" in mats:  # G = [[0, g], [-g, 0]]: delta = |g| / det L, as gamma
+        g = _soa(mats["G"])[0, 1]
+        delta = np.abs(g) / (l00 * l11)
+        fig.update(delta=delta, err_delta=delta_error(
+            n, fig["m_inv"] * norm1(M[0, 0], M[0, 1], M[1, 0], M[1, 1]), np.abs(g),
+            norm1(M[0, 0], M[0, 1], M[1, 0], M[1, 1]), delta, root2 * delta, fig["m_inv"]))
+        gw = g / (l00 * l11)
     kp_w = kd_w = None
     if abscissa:
         kw = ka / (l00 * l11)  # L^{-1} J L^{-T} = J / det L for J = [[0, 1], [-1, 0]]
         kp_w = np.stack([np.stack([sa, sb + kw], -1), np.stack([sb - kw, sc], -1)], -2)
-        kd_w = np.stack([np.stack([da, db], -1), np.stack([db, dc], -1)], -2)
+        gw = 0.0 if gw is None else gw
+        kd_w = np.stack([np.stack([da, db + gw], -1), np.stack([db - gw, dc], -1)], -2)
     return fig, kp_w, kd_w
 
 
@@ -234,7 +252,8 @@ def general_figures(mats: dict[str, np.ndarray], n: int, abscissa: bool):
     R, okD = batched_cholesky(Kd)
     if n > SOA_MAX_N:
         m_inv, d_inv = _inverse_norms(M, okM), _inverse_norms(Kd, okD)
-        return _general_aos(M, Kd, Kp, L, R, okM, okD, m_inv, d_inv, n, abscissa)
+        return _general_aos(M, Kd, Kp, L, R, okM, okD, m_inv, d_inv, n, abscissa,
+                            mats.get("G"))
     Ms, Kds, Kps, Ls, Rs = (_soa(X) for X in (M, Kd, Kp, L, R))
     m_inv, d_inv = _inverse_norms(M, okM, Ls), _inverse_norms(Kd, okD, Rs)
     Ks, Ka = _sym_soa(Kps), _skew_soa(Kps)
@@ -257,17 +276,31 @@ def general_figures(mats: dict[str, np.ndarray], n: int, abscissa: bool):
         ka_r = _skew_soa(_congruence_soa(Rs, Ka))
         gamma, gamma_d = skew_norm(_aos(ka_w)), skew_norm(_aos(ka_r))
         fro_a, fro_ar = frobenius_norm(ka_w, soa=True), frobenius_norm(ka_r, soa=True)
+    m_norm = one_norm(Ms, soa=True)
     fig = figure_errors(n, alpha, beta, gamma, gamma_d, m_inv, d_inv,
-                  one_norm(Ms, soa=True), one_norm(Kds, soa=True), one_norm(Ks, soa=True),
+                  m_norm, one_norm(Kds, soa=True), one_norm(Ks, soa=True),
                   one_norm(Ka, soa=True),
                   frobenius_norm(ks_w, soa=True), frobenius_norm(kd_w, soa=True), fro_a, fro_ar)
     fig.update(ok_M=okM, ok_Kd=okD, redo=redo)
+    g_w = None
+    if "G" in mats:  # delta as gamma, with G in place of Ka
+        Gs = _soa(mats["G"])
+        if n == 3 and not abscissa:
+            delta = _gamma3(Ls, (Gs[2, 1], Gs[0, 2], Gs[1, 0]))
+            fro_g = math.sqrt(2.0) * delta
+        else:
+            g_w = _skew_soa(_congruence_soa(Ls, Gs))
+            delta = (_gamma3(Ls, (Gs[2, 1], Gs[0, 2], Gs[1, 0])) if n == 3
+                     else skew_norm(_aos(g_w)))
+            fro_g = math.sqrt(2.0) * delta if n == 3 else frobenius_norm(g_w, soa=True)
+        fig.update(delta=delta, err_delta=delta_error(n, m_norm * m_inv, one_norm(Gs, soa=True),
+                                                      m_norm, delta, fro_g, m_inv))
     if not abscissa:
         return fig, None, None
-    return fig, _aos(ks_w + ka_w), _aos(kd_w)
+    return fig, _aos(ks_w + ka_w), _aos(kd_w if g_w is None else kd_w + g_w)
 
 
-def _general_aos(M, Kd, Kp, L, R, okM, okD, m_inv, d_inv, n: int, abscissa: bool):
+def _general_aos(M, Kd, Kp, L, R, okM, okD, m_inv, d_inv, n: int, abscissa: bool, G=None):
     """Large ``n``: whitening by ``np.linalg.solve`` with the triangular factors."""
 
     def congruence(F: np.ndarray, X: np.ndarray) -> np.ndarray:
@@ -290,6 +323,14 @@ def _general_aos(M, Kd, Kp, L, R, okM, okD, m_inv, d_inv, n: int, abscissa: bool
                   frobenius_norm(ks_w), frobenius_norm(kd_w), frobenius_norm(ka_w),
                   frobenius_norm(ka_r))
     fig.update(ok_M=okM, ok_Kd=okD)
+    if G is not None:
+        g_w = congruence(L, G)
+        g_w = 0.5 * (g_w - np.swapaxes(g_w, 1, 2))
+        delta = skew_norm(g_w)
+        m_norm = one_norm(M)
+        fig.update(delta=delta, err_delta=delta_error(n, m_norm * m_inv, one_norm(G), m_norm,
+                                                      delta, frobenius_norm(g_w), m_inv))
+        kd_w = kd_w + g_w
     return fig, (ks_w + ka_w if abscissa else None), (kd_w if abscissa else None)
 
 

@@ -48,12 +48,14 @@ from ..system import System, as_dense, congruence_solve
 from .kernels import frobenius_norm, lambda_min, one_norm, skew_norm
 from .rounding import (
     EPS,
+    FORMATION,
     SAFETY,
     TINY,
     balance_figures,
     balanced_pair,
     charge_input_error,
-    figure_error,
+    damping_formation_error,
+    delta_error,
     figure_errors,
 )
 
@@ -389,7 +391,7 @@ def _dense_invariants(system: System, e: InputUncertainty) -> Invariants:
         delta, err_delta, fro_g = _gyroscopic_figure(sc, L, m_inv, m_norm, cond_m)
         # D = fl((Kd + Kd^T)/2) errs by at most u (1 + u) |D| entrywise (scaled exactly), a
         # symmetric damping error of 2-norm at most u (1 + u) || |D| ||_2 <= u (1 + u) ||D||_1
-        e_scaled = e_scaled + InputUncertainty(Kd=_FORMATION * one_norm(sc.Kd) * (1 + 4 * EPS))
+        e_scaled = e_scaled + InputUncertainty(Kd=damping_formation_error(one_norm(sc.Kd)))
     scaled = _charge_input_error(
         Invariants(alpha, beta, gamma, gamma_d, err_alpha, err_beta, err_gamma, err_gamma_d,
                    delta=delta, err_delta=err_delta), e_scaled, m_inv, d_inv)
@@ -399,28 +401,21 @@ def _dense_invariants(system: System, e: InputUncertainty) -> Invariants:
     return out if definite else semidefinite_damping(out)
 
 
-#: Relative error bound of ``fl((A +- A^T)/2)`` entrywise: ``u (1 + u)`` with ``u = 2^-53``,
-#: rounded up (the halving is exact above the subnormal range; below it the figure errors'
-#: underflow floor covers it).
-_FORMATION = 2.0 ** -53 * (1.0 + 2.0 ** -50)
-
-
 def _gyroscopic_figure(sc: _Scaled, L: np.ndarray, m_inv: float, m_norm: float,
                        cond_m: float) -> tuple[float, float, float]:
     """``delta = ||L^{-1} G L^{-T}||_2`` of the scaled gyroscopic part, its error and the
     Frobenius norm of the whitened ``G``.
 
-    The error is the whitening bound of :func:`~asymdesign.criteria.rounding.figure_error`
-    (as for ``gamma``) plus the formation error of ``G = fl((Kd - Kd^T)/2)``, at most
-    ``u (1 + u) ||G||_1`` in norm, whitened by ``||M^{-1}||_2 <= m_inv`` (Weyl).
+    The error is :func:`~asymdesign.criteria.rounding.delta_error`: the whitening bound of
+    ``figure_error`` (as for ``gamma``) plus the formation error of ``G = fl((Kd - Kd^T)/2)``,
+    at most ``u (1 + u) ||G||_1`` in norm, whitened by ``||M^{-1}||_2 <= m_inv`` (Weyl).
     """
     n = sc.M.shape[0]
     G_w = congruence_solve(L, sc.G)
     delta = float(skew_norm(G_w))
     g_norm = one_norm(sc.G)
     fro_g = float(frobenius_norm(G_w))
-    err = float(figure_error(n, cond_m, g_norm, m_norm, delta, fro_g, m_inv))
-    err = (err + _FORMATION * g_norm * m_inv) * (1.0 + 4.0 * EPS)
+    err = float(delta_error(n, cond_m, g_norm, m_norm, delta, fro_g, m_inv))
     if not (math.isfinite(delta) and math.isfinite(err)):
         raise ValueError(f"non-finite gyroscopic figure delta={delta} (error {err})")
     return delta, err, fro_g
@@ -532,7 +527,7 @@ def _sparse_invariants(system: System, input_error: InputUncertainty | None) -> 
         return unproved
     if gyro:  # the formation error of D = fl((Kd + Kd^T)/2), as on the dense path
         e_scaled = e_scaled + InputUncertainty(
-            Kd=_FORMATION * one_norm_sparse(Kds) * (1 + 4 * EPS))
+            Kd=damping_formation_error(one_norm_sparse(Kds)))
     try:
         f = sparse_figures(Ms, Kds, Ks, Ka, input_error=e_scaled, damping_definite=definite)
     except (RuntimeError, ArithmeticError) as exc:
@@ -557,7 +552,7 @@ def _sparse_gyroscopic(inv: Invariants, g_norm: float, m_inv: float) -> Invarian
     ``G``, which with the formation error of ``G = fl((Kd - Kd^T)/2)`` gives the factor
     ``1 + u (1 + u)``). The sparse path's criteria are evaluated with this bound in place of
     ``delta`` (error 0): its ratio, margin and admissible scale are never optimistic."""
-    bound = g_norm * m_inv * (1.0 + _FORMATION) * (1.0 + 4.0 * EPS)
+    bound = g_norm * m_inv * (1.0 + FORMATION) * (1.0 + 4.0 * EPS)
     if not math.isfinite(bound):
         return replace(inv, delta=0.0, err_delta=math.inf)
     return replace(inv, delta=bound, err_delta=0.0)

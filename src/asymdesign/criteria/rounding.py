@@ -24,10 +24,11 @@ import numpy as np
 
 from ..rigorous import UNDERFLOW_FLOOR
 
-__all__ = ["EPS", "RATIO_ROUNDING", "SAFETY", "SUBNORMAL", "TINY", "balance_exponent",
-           "balance_figures", "balanced_pair", "charge_input_error", "figure_error",
-           "figure_errors", "fmax", "gyroscopic_alpha", "ldexp", "maximum", "minimum",
-           "proved_figures", "safe_quotient", "sqrt", "where"]
+__all__ = ["EPS", "FORMATION", "RATIO_ROUNDING", "SAFETY", "SUBNORMAL", "TINY",
+           "balance_exponent", "balance_figures", "balanced_pair", "charge_input_error",
+           "damping_formation_error", "delta_error", "figure_error", "figure_errors", "fmax",
+           "gyroscopic_alpha", "ldexp", "maximum", "minimum", "proved_figures", "safe_quotient",
+           "sqrt", "where"]
 
 #: Safety factor on the LAPACK-style error estimates.
 SAFETY = 8.0
@@ -40,6 +41,11 @@ SUBNORMAL = 2.0 ** -1074
 #: Relative rounding of the few operations that form a ratio bound from the figures.
 RATIO_ROUNDING = 16.0 * EPS
 INF = np.float64(np.inf)
+#: Relative error bound of ``fl((A +- A^T)/2)`` entrywise: ``u (1 + u)`` with ``u = 2^-53``,
+#: rounded up (the halving is exact above the subnormal range; below it the figure errors'
+#: underflow floor covers it). The formation of the symmetric damping ``D`` and of the
+#: gyroscopic part ``G`` of a nonsymmetric ``Kd``.
+FORMATION = 2.0 ** -53 * (1.0 + 2.0 ** -50)
 
 
 def figure_error(n: int, cond: Any, a_norm: Any, b_norm: Any, value: Any, c_norm: Any,
@@ -58,6 +64,31 @@ def figure_error(n: int, cond: Any, a_norm: Any, b_norm: Any, value: Any, c_norm
         err = SAFETY * n * (EPS * (cond * (a_norm / b_norm + np.abs(value)) + c_norm)
                             + UNDERFLOW_FLOOR * (b_inv + 1.0))
         return np.where(np.isfinite(err) & (b_norm > 0.0), err, np.inf)
+
+
+def delta_error(n: int, cond_m: Any, g_norm: Any, m_norm: Any, delta: Any, fro_g: Any,
+                m_inv: Any) -> Any:
+    """Error bound of ``delta = ||L^{-1} G L^{-T}||_2`` (the gyroscopic figure; one home for
+    the dense per-system and the batched paths).
+
+    The whitening bound of :func:`figure_error` (as for ``gamma``: ``G`` in place of ``Ka``)
+    plus the formation error of ``G = fl((Kd - Kd^T)/2)``, at most ``FORMATION ||G||_1`` in
+    norm (entrywise ``u (1 + u) |G|``, and ``|| |G| ||_2 <= ||G||_1`` for the skew ``G``),
+    whitened by ``||M^{-1}||_2 <= m_inv`` (Weyl), the sum rounded up by ``1 + 4 eps``.
+    ``cond_m = ||M||_1 m_inv``, ``g_norm = ||G||_1``, ``fro_g`` the Frobenius norm of the
+    whitened ``G``. Arrays or scalars.
+    """
+    with np.errstate(all="ignore"):
+        err = figure_error(n, cond_m, g_norm, m_norm, delta, fro_g, m_inv)
+        return (err + FORMATION * g_norm * m_inv) * (1.0 + 4.0 * EPS)
+
+
+def damping_formation_error(d_norm: Any) -> Any:
+    """Spectral-norm bound of the error of ``D = fl((Kd + Kd^T)/2)``, charged as a symmetric
+    damping error (``InputUncertainty(Kd=...)``): entrywise at most ``u (1 + u) |D|``, so in
+    norm at most ``FORMATION || |D| ||_2 <= FORMATION ||D||_1`` (symmetric ``|D|``), rounded up
+    by ``1 + 4 eps``. ``d_norm = ||D||_1``; arrays or scalars."""
+    return FORMATION * d_norm * (1 + 4 * EPS)
 
 
 def figure_errors(n: int, alpha: Any, beta: Any, gamma: Any, gamma_d: Any, m_inv: Any,
