@@ -12,6 +12,26 @@ With rational levels chosen from the float invariants:
     Ks - a M > 0,   [[Kd, Ka], [Ka^T, a Kd]] > 0
     =>  a < alpha,  gamma_d^2 < a   =>  gamma_d < sqrt(alpha).
 
+Gyroscopic damping ``Kd = D + G`` (docs/theory.md, "Gyroscopic systems"): with the exact parts
+``D = (Kd + Kd^T)/2``, ``G = (Kd - Kd^T)/2`` and rational levels ``a <= alpha``, ``b <= beta``,
+``c >= gamma^2``, ``c_d >= gamma_d^2`` (the checks above with ``D`` for ``Kd``) and ``e >=
+delta^2`` (``[[M, G], [G^T, e M]] > 0``, the block test of ``gamma`` with ``G`` for ``Ka``),
+every eigenvector gives ``k + g (nu/d) - (nu/d)^2 >= alpha - delta r - r^2`` with ``r`` any bound
+on ``|nu|/d``, so::
+
+    "damping_weighted":  r = sqrt(c_d):   a > c_d  and  (a - c_d)^2 > e c_d
+                         =>  gamma_d (gamma_d + delta) < alpha
+    "shapiro":           r = sqrt(c)/b:   a b^2 > c  and  (a b^2 - c)^2 > e c b^2
+                         =>  alpha beta^2 - delta gamma beta - gamma^2 > 0,
+                         or (as the float criterion, alpha - delta min(gamma/beta, gamma_d))
+                         r = sqrt(c_d):   a b^2 > c  and  (a b^2 - c)^2 > e c_d b^4
+
+all in exact rationals (``x > y sqrt(z)`` with ``x, y >= 0`` as ``x > 0, x^2 > y^2 z``). Every
+condition is monotone (increasing in ``a``, ``b``, decreasing in ``c``, ``c_d``, ``e``), so levels
+proved on the safe side of the figures certify, and a condition that fails at levels proved on
+the other side refutes the criterion exactly. Without a gyroscopic part (``G = 0`` exactly) the
+checks and levels are those above, unchanged.
+
 The block conditions are Schur complements: ``[[A, B], [B^T, C]] > 0`` with ``A > 0`` iff
 ``C - B^T A^{-1} B > 0``, i.e. ``c M > Ka^T M^{-1} Ka`` (``gamma^2 < c``) resp.
 ``a Kd > Ka^T Kd^{-1} Ka`` (``gamma_d^2 < a``); no inverse is formed. Every check is an exact
@@ -42,8 +62,13 @@ from .system import ExactSystem, as_exact_system
 __all__ = [
     "CHECK_ALPHA",
     "CHECK_BETA",
+    "CHECK_BETA_G",
+    "CHECK_DELTA",
     "CHECK_GAMMA",
     "CHECK_GAMMA_D",
+    "CHECK_GAMMA_DG",
+    "CHECK_GYRO_DW",
+    "CHECK_GYRO_SH",
     "CHECK_KS",
     "DEFAULT_MAX_REFINEMENTS",
     "ExactCertificate",
@@ -61,6 +86,12 @@ CHECK_ALPHA = "Ks - a M > 0"
 CHECK_BETA = "Kd - b M > 0"
 CHECK_GAMMA = "[[M, Ka], [Ka^T, c M]] > 0"
 CHECK_GAMMA_D = "[[Kd, Ka], [Ka^T, a Kd]] > 0"
+# gyroscopic damping Kd = D + G (levels a, b, c, c_d, e)
+CHECK_BETA_G = "D - b M > 0"
+CHECK_GAMMA_DG = "[[D, Ka], [Ka^T, c_d D]] > 0"
+CHECK_DELTA = "[[M, G], [G^T, e M]] > 0"
+CHECK_GYRO_DW = "a > c_d, (a - c_d)^2 > e c_d"
+CHECK_GYRO_SH = "a b^2 > c, (a b^2 - c)^2 > e min(c b^2, c_d b^4)"
 
 
 # =============================================================================================
@@ -76,9 +107,15 @@ class _Checks:
 
     def __init__(self, ex: ExactSystem) -> None:
         n = ex.n
-        d = common_denominator(ex.M, ex.Kd, ex.Ks, ex.Ka)
+        self.gyroscopic = ex.gyroscopic
+        if self.gyroscopic:  # Kd holds the symmetric part D, G the gyroscopic one
+            d = common_denominator(ex.M, ex.D, ex.G, ex.Ks, ex.Ka)
+            self.Kd, self.G = to_integer_matrix(ex.D, d), to_integer_matrix(ex.G, d)
+        else:
+            d = common_denominator(ex.M, ex.Kd, ex.Ks, ex.Ka)
+            self.Kd, self.G = to_integer_matrix(ex.Kd, d), None
         self.n = n
-        self.M, self.Kd = to_integer_matrix(ex.M, d), to_integer_matrix(ex.Kd, d)
+        self.M = to_integer_matrix(ex.M, d)
         self.Ks, self.Ka = to_integer_matrix(ex.Ks, d), to_integer_matrix(ex.Ka, d)
         self.ka_zero = not any(any(row) for row in self.Ka)
 
@@ -87,11 +124,13 @@ class _Checks:
         return [[p * x - q * y for x, y in zip(ra, rb, strict=True)]
                 for ra, rb in zip(A, B, strict=True)]
 
-    def _block(self, A: list[list[int]], level: Fraction) -> list[list[int]]:
-        """``q [[A, Ka], [Ka^T, (p/q) A]]`` for ``level = p/q`` (``Ka^T = -Ka``)."""
+    def _block(self, A: list[list[int]], level: Fraction,
+               S: list[list[int]] | None = None) -> list[list[int]]:
+        """``q [[A, S], [S^T, (p/q) A]]`` for ``level = p/q`` (``S = Ka`` unless given)."""
+        S = self.Ka if S is None else S
         p, q = level.numerator, level.denominator
-        top = [[q * x for x in ra] + [q * y for y in rk] for ra, rk in zip(A, self.Ka, strict=True)]
-        ka_t = _transpose_int(self.Ka)
+        top = [[q * x for x in ra] + [q * y for y in rk] for ra, rk in zip(A, S, strict=True)]
+        ka_t = _transpose_int(S)
         bottom = [[q * y for y in rk] + [p * x for x in ra] for rk, ra in zip(ka_t, A, strict=True)]
         return top + bottom
 
@@ -117,6 +156,13 @@ class _Checks:
         if a <= 0:
             return False
         return is_positive_definite_int(self._block(self.Kd, a))
+
+    def delta_below(self, e: Fraction) -> bool:
+        """``[[M, G], [G^T, e M]] > 0`` (equivalently ``delta^2 < e``; ``G`` the gyroscopic part:
+        the Schur complement ``e M - G^T M^{-1} G`` whitened is ``e I - Gw^T Gw``)."""
+        if e <= 0 or self.G is None:
+            return e > 0
+        return is_positive_definite_int(self._block(self.M, e, self.G))
 
     def diag_bound(self, K: list[list[int]]) -> Fraction:
         """``min_i K_ii / M_ii``: the Rayleigh quotient at ``e_i`` bounds ``lambda_min(K, M)``."""
@@ -378,6 +424,187 @@ def _certify_shapiro(chk: _Checks, inv: Invariants | None,
         "too close to 1 (or exactly 1)")
 
 
+class _Above:
+    """Exact bracket ``lo <= theta < hi`` of a threshold with ``pred(x) <=> x > theta``
+    (``pred(hi)`` true, ``pred(lo)`` false or ``lo = 0 <= theta``): upper levels of ``gamma^2``,
+    ``gamma_d^2``, ``delta^2``. ``hi`` is found from the float guess by exact checks, growing
+    by 16 up to ``2^256`` times; ``None`` if no check held (the criterion then stays undecided)."""
+
+    def __init__(self, pred: Callable[[Fraction], bool], value: float, err: float,
+                 zero: bool = False) -> None:
+        self.pred, self.lo = pred, Fraction(0)
+        self.hi: Fraction | None = Fraction(0) if zero else None  # theta = 0 exactly
+        if zero:
+            return
+        guess = value + 8.0 * err if math.isfinite(value + 8.0 * err) and value > 0 else 1.0
+        err = max(err, 4.0 * _EPS * abs(value)) if math.isfinite(err) else 0.0
+        for x in (value + err, value + 8.0 * err):  # tight first: the cheapest verdicts
+            if math.isfinite(x) and x > 0 and pred(Fraction(x)):
+                self.hi = Fraction(x)
+                break
+            if math.isfinite(x) and x > 0:
+                self.lo = max(self.lo, Fraction(x))
+        x = Fraction(max(guess, 2.0 ** -1000))
+        for _ in range(64):
+            if self.hi is not None:
+                break
+            x *= 16
+            if pred(x):
+                self.hi = x
+            else:
+                self.lo = x
+
+    def refine(self) -> None:
+        if self.hi is not None and self.hi > 0:
+            x = _split(self.lo, self.hi)
+            if self.pred(x):
+                self.hi = x
+            else:
+                self.lo = x
+
+
+def _gyro_dw(a: Fraction, cd: Fraction, e: Fraction) -> bool:
+    """``a > c_d`` and ``(a - c_d)^2 > e c_d``: ``alpha - delta gamma_d - gamma_d^2 > 0`` at
+    the levels."""
+    return a > cd and (a - cd) ** 2 > e * cd
+
+
+def _gyro_sh(a: Fraction, b: Fraction, c: Fraction, cd: Fraction | None, e: Fraction) -> bool:
+    """``a b^2 > c`` and ``(a b^2 - c)^2 > e min(c b^2, c_d b^4)``: ``alpha - delta r -
+    (gamma / beta)^2 > 0`` with ``r = min(gamma / beta, gamma_d)`` at the levels (``c_d``
+    ``None``: only ``r = gamma / beta``)."""
+    x = a * b * b - c
+    if x <= 0:
+        return False
+    bound = e * c * b * b
+    if cd is not None:
+        bound = min(bound, e * cd * b ** 4)
+    return x * x > bound
+
+
+def _gyro_levels(value: float, err: float, slack: float, below: bool) -> Fraction | None:
+    """A simple rational on the safe side of a float figure by the relative ``slack`` (beyond
+    its error): in ``[v (1 - 2s), v (1 - s)]`` below or ``[v (1 + s), v (1 + 2s)]`` above."""
+    if not (math.isfinite(value) and math.isfinite(err)) or value < 0:
+        return None
+    if below:
+        v = value - err
+        if v <= 0:
+            return None
+        return _simplest_between(Fraction(v) * (1 - 2 * Fraction(slack)),
+                                 Fraction(v) * (1 - Fraction(slack)))
+    v = value + err
+    if v <= 0:
+        return Fraction(0) if value == 0 and err == 0 else None
+    return _simplest_between(Fraction(v) * (1 + Fraction(slack)),
+                             Fraction(v) * (1 + 2 * Fraction(slack)))
+
+
+def _certify_gyroscopic(chk: _Checks, inv: Invariants | None, max_refinements: int,
+                        method: str) -> ExactCertificate:
+    """The exact gyroscopic criteria (module docstring): float-guided levels first, then exact
+    bisection of every bracket until the condition holds at the proved levels (certified) or
+    fails at the levels proved on the other side (criterion refuted)."""
+    shapiro = method == "shapiro"
+    names = ((CHECK_KS, CHECK_ALPHA, CHECK_BETA_G, CHECK_GAMMA, CHECK_GAMMA_DG, CHECK_DELTA,
+              CHECK_GYRO_SH) if shapiro else
+             (CHECK_KS, CHECK_ALPHA, CHECK_GAMMA_DG, CHECK_DELTA, CHECK_GYRO_DW))
+
+    def gd_below(x: Fraction) -> bool:
+        return chk.gamma_d_below(x) if x > 0 else chk.ka_zero and x == 0
+
+    def gamma_below(x: Fraction) -> bool:
+        return chk.gamma_below(x) if x > 0 else chk.ka_zero and x == 0
+
+    def holds(lv: Mapping[str, Fraction]) -> bool:
+        if shapiro:
+            return _gyro_sh(lv["a"], lv["b"], lv["c"], lv.get("c_d"), lv["e"])
+        return _gyro_dw(lv["a"], lv["c_d"], lv["e"])
+
+    ratio = None
+    r = math.nan
+    if inv is not None and inv.alpha > 0 and inv.beta > 0:
+        rr = min(inv.gamma / inv.beta, inv.gamma_d)
+        q = inv.gamma / inv.beta if shapiro else inv.gamma_d
+        r = (inv.delta * rr + q * q) / inv.alpha  # < 1 iff the float condition holds
+        ratio = _finite_or_none(r)
+    # float-guided levels: each figure moved to its safe side by the slack (1 - r)/16
+    if ratio is not None and ratio < 1.0:
+        slack = min((1.0 - ratio) / 16.0, 0.125)
+        lv = {"a": _gyro_levels(inv.alpha, inv.err_alpha, slack, True),
+              "c_d": _gyro_levels(inv.gamma_d ** 2, 2 * inv.gamma_d * inv.err_gamma_d
+                                  + inv.err_gamma_d ** 2, slack, False),
+              "e": _gyro_levels(inv.delta ** 2, 2 * inv.delta * inv.err_delta
+                                + inv.err_delta ** 2, slack, False)}
+        if shapiro:
+            lv["b"] = _gyro_levels(inv.beta, inv.err_beta, slack, True)
+            lv["c"] = (Fraction(0) if chk.ka_zero else _gyro_levels(
+                inv.gamma ** 2, 2 * inv.gamma * inv.err_gamma + inv.err_gamma ** 2, slack,
+                False))
+        if chk.ka_zero:
+            lv["c_d"] = Fraction(0)
+        if all(v is not None for v in lv.values()) and holds(lv):
+            proved = [chk.alpha_above(lv["a"]), gd_below(lv["c_d"]), chk.delta_below(lv["e"])]
+            if shapiro:
+                proved += [chk.beta_above(lv["b"]), gamma_below(lv["c"])]
+            if all(proved):
+                return ExactCertificate(
+                    method, True, True, False, dict(lv), dict.fromkeys(names, True), ratio, 0,
+                    f"exact (gyroscopic): the levels {_levels_text(lv)} are proved and satisfy "
+                    f"{names[-1]}")
+    # exact refinement of every bracket
+    ta = _Threshold(chk.alpha_above, Fraction(0), chk.diag_bound(chk.Ks))
+    value = (lambda k: getattr(inv, k)) if inv is not None else (lambda k: math.nan)
+    if inv is not None:
+        ta.seed(inv.alpha, inv.err_alpha)
+    tgd = _Above(gd_below, value("gamma_d") ** 2, 2 * value("gamma_d") * value("err_gamma_d"),
+                 zero=chk.ka_zero)
+    te = _Above(chk.delta_below, value("delta") ** 2, 2 * value("delta") * value("err_delta"))
+    above = [tgd, te]
+    tb = tg = None
+    if shapiro:
+        tb = _Threshold(chk.beta_above, Fraction(0), chk.diag_bound(chk.Kd))
+        if inv is not None:
+            tb.seed(inv.beta, inv.err_beta)
+        tg = _Above(gamma_below, value("gamma") ** 2, 2 * value("gamma") * value("err_gamma"),
+                    zero=chk.ka_zero)
+        above.append(tg)
+    for step in range(max_refinements + 1):
+        if all(t.hi is not None for t in above):
+            lo = {"a": ta.lo, "c_d": tgd.hi, "e": te.hi}
+            hi = {"a": ta.hi, "c_d": tgd.lo, "e": te.lo}
+            if shapiro:
+                lo.update(b=tb.lo, c=tg.hi)
+                hi.update(b=tb.hi, c=tg.lo)
+            if lo["a"] > 0 and (not shapiro or lo["b"] > 0) and holds(lo):
+                return ExactCertificate(
+                    method, True, True, False, lo, dict.fromkeys(names, True), ratio, step,
+                    f"exact (gyroscopic, after {step} refinement step(s)): the levels "
+                    f"{_levels_text(lo)} are proved and satisfy {names[-1]}")
+            if not holds(hi):
+                return ExactCertificate(
+                    method, False, True, True, hi,
+                    {**dict.fromkeys(names, False), CHECK_KS: True}, ratio, step,
+                    f"criterion fails exactly (gyroscopic): {names[-1]} fails at the levels "
+                    f"{_levels_text(hi)}, on the far side of the figures; stability is not "
+                    "decided by this criterion")
+        if step < max_refinements:
+            ta.refine()
+            if tb is not None:
+                tb.refine()
+            for t in above:
+                t.refine()
+    return ExactCertificate(
+        method, False, True, False, {"a": ta.lo},
+        {CHECK_KS: True, CHECK_ALPHA: True, names[-1]: False}, ratio, max_refinements,
+        f"undecided after {max_refinements} exact refinement steps (gyroscopic): the condition "
+        "is too close to its boundary (or exactly on it)")
+
+
+def _levels_text(lv: Mapping[str, Fraction]) -> str:
+    return ", ".join(f"{k} = {v}" for k, v in lv.items())
+
+
 def _not_applicable(method: str) -> ExactCertificate:
     return ExactCertificate(method, False, False, False, {}, {CHECK_KS: False}, None, 0,
                             "Ks is not positive definite (exact LDL^T): criterion not applicable")
@@ -400,6 +627,12 @@ def certify_exact(system: System | ExactSystem, method: str = "best", *,
 
     ``"best"``: damping-weighted first (it certifies whatever Theorem 1 does); Theorem 1 is tried
     only when the former is undecided.
+
+    A gyroscopic damping (``Kd`` not exactly symmetric) is certified by the exact gyroscopic
+    forms of the module docstring: levels ``a``, ``b``, ``c``, ``c_d``, ``e`` proved by the same
+    definiteness tests (``D`` for ``Kd``, ``G`` for ``Ka`` in the ``delta`` test) and the
+    conditions ``gamma_d (gamma_d + delta) < alpha`` resp. ``alpha - delta min(gamma / beta,
+    gamma_d) > (gamma / beta)^2`` checked in exact rationals.
 
     Parameters
     ----------
@@ -444,6 +677,14 @@ def certify_exact(system: System | ExactSystem, method: str = "best", *,
         return _not_applicable("damping_weighted" if method == "best" else method)
     # cached on the (immutable) exact system
     inv = float_invariants if float_invariants is not None else ex.float_invariants
+    if chk.gyroscopic:
+        if method != "best":
+            return _certify_gyroscopic(chk, inv, max_refinements, method)
+        dw = _certify_gyroscopic(chk, inv, max_refinements, "damping_weighted")
+        if dw.certified or dw.criterion_refuted:
+            return dw  # gamma_d <= gamma / beta: refuted damping-weighted refutes Theorem 1
+        sh = _certify_gyroscopic(chk, inv, max_refinements, "shapiro")
+        return sh if sh.certified else dw
     if method == "shapiro":
         return _certify_shapiro(chk, inv, max_refinements)
     dw = _certify_damping(chk, inv, max_refinements)

@@ -32,22 +32,27 @@ class ExactSystem:
     ----------
     M, Kd, Kp : matrix
         Anything :func:`to_rational_matrix` accepts; stored as tuples of ``Fraction`` rows.
-        ``M`` and ``Kd`` must be *exactly* symmetric and positive definite (exact ``L D L^T``).
+        ``M`` must be *exactly* symmetric and positive definite (exact ``L D L^T``). ``Kd`` is
+        any rational matrix whose exact symmetric part ``D = (Kd + Kd^T)/2`` is positive
+        definite; its exact skew part ``G = (Kd - Kd^T)/2`` is the gyroscopic part
+        (docs/theory.md, "Gyroscopic systems"; no tolerance: in exact arithmetic any skew part
+        is one).
     name : str, optional
         Label carried into reports.
 
     Raises
     ------
     ModelError
-        Naming the matrix: non-rational entries, wrong shapes, ``M``/``Kd`` not exactly symmetric,
-        or not positive definite, e.g. ``"M is not positive definite (exact pivot -1/3 at row 2)"``
-        (rows 0-based).
+        Naming the matrix: non-rational entries, wrong shapes, ``M`` not exactly symmetric,
+        ``M`` or ``D`` not positive definite, e.g. ``"M is not positive definite (exact pivot
+        -1/3 at row 2)"`` (rows 0-based).
 
     Notes
     -----
-    ``Ks = (Kp + Kp^T)/2`` and ``Ka = (Kp - Kp^T)/2`` are exact. :meth:`from_system` converts each
-    float of a :class:`~asymdesign.system.System` exactly (the float System's ``M`` and ``Kd`` are
-    stored exactly symmetrized, so they stay exactly symmetric).
+    ``Ks = (Kp + Kp^T)/2``, ``Ka = (Kp - Kp^T)/2``, ``D`` and ``G`` are exact. :meth:`from_system`
+    converts each float of a :class:`~asymdesign.system.System` exactly (the float System's ``M``
+    is stored exactly symmetrized, and so is a ``Kd`` whose skew part was within the symmetry
+    tolerance; a gyroscopic ``Kd`` is taken as entered, ``D + G``).
     """
 
     M: RationalMatrix
@@ -67,13 +72,15 @@ class ExactSystem:
             shape = (len(A), len(A[0]) if A else 0)
             if shape != (n, n):
                 raise ModelError(f"{key} has shape {shape}, expected {(n, n)}")
-        for key in ("M", "Kd"):
-            A = mats[key]
-            require_exact_symmetry(A, key)
+        require_exact_symmetry(mats["M"], "M")
+        damping = _part(mats["Kd"], 1)
+        gyroscopic = damping != mats["Kd"]
+        for key, A in (("M", mats["M"]), ("Kd", damping)):
             pivots = ldl_pivots(A)
             if len(pivots) < n or pivots[-1] <= 0:
-                raise ModelError(f"{key} is not positive definite (exact pivot {pivots[-1]} at "
-                                 f"row {len(pivots) - 1})")
+                label = "the symmetric part D of Kd" if key == "Kd" and gyroscopic else key
+                raise ModelError(f"{label} is not positive definite (exact pivot {pivots[-1]} "
+                                 f"at row {len(pivots) - 1})")
         for key, A in mats.items():
             object.__setattr__(self, key, A)
 
@@ -95,14 +102,29 @@ class ExactSystem:
     @cached_property
     def Ks(self) -> RationalMatrix:
         """Exact symmetric part ``(Kp + Kp^T)/2``."""
-        return tuple(tuple((x + y) / 2 for x, y in zip(r, c, strict=True))
-                     for r, c in zip(self.Kp, transpose(self.Kp), strict=True))
+        return _part(self.Kp, 1)
 
     @cached_property
     def Ka(self) -> RationalMatrix:
         """Exact skew part ``(Kp - Kp^T)/2``."""
-        return tuple(tuple((x - y) / 2 for x, y in zip(r, c, strict=True))
-                     for r, c in zip(self.Kp, transpose(self.Kp), strict=True))
+        return _part(self.Kp, -1)
+
+    @cached_property
+    def D(self) -> RationalMatrix:
+        """Exact symmetric part of the damping, ``(Kd + Kd^T)/2`` (``Kd`` itself when it is
+        exactly symmetric)."""
+        D = _part(self.Kd, 1)
+        return self.Kd if D == self.Kd else D
+
+    @cached_property
+    def G(self) -> RationalMatrix:
+        """Exact gyroscopic (skew) part of the damping, ``(Kd - Kd^T)/2``."""
+        return _part(self.Kd, -1)
+
+    @property
+    def gyroscopic(self) -> bool:
+        """True when ``Kd`` has a nonzero skew part ``G`` (exactly)."""
+        return any(any(row) for row in self.G)
 
     @cached_property
     def float_invariants(self) -> Invariants | None:
@@ -137,6 +159,12 @@ class ExactSystem:
         if self.name is not None:
             out["name"] = self.name
         return out
+
+
+def _part(A: RationalMatrix, sign: int) -> RationalMatrix:
+    """``(A + sign A^T)/2`` exactly."""
+    return tuple(tuple((x + sign * y) / 2 for x, y in zip(r, c, strict=True))
+                 for r, c in zip(A, transpose(A), strict=True))
 
 
 def as_exact_system(system: System | ExactSystem) -> ExactSystem:
