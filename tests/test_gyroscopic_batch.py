@@ -147,6 +147,7 @@ def test_sweep_over_a_rotor_speed() -> None:
     cert = res.certified["best"]
     assert cert[0] and not cert[-1]
     assert np.all(res.abscissa[cert] < 0)
+    assert res.delta[0] == 0.0 and res.delta[-1] == pytest.approx(20.0 / math.sqrt(2.0))
     for k in range(0, 41, 5):
         s = fam.at([om[k]])
         assert s.gyroscopic == (om[k] != 0)

@@ -105,6 +105,9 @@ class SweepResult:
         Number of invalid points (``M`` not positive definite, ``Kd`` not positive
         semidefinite, non-finite entries, figures out of float range). Points whose ``Kd`` is
         only semidefinite are valid, with every criterion "not applicable".
+    delta : ndarray or None
+        The gyroscopic figure ``||L^{-1} G L^{-T}||_2`` per point (0 where ``Kd`` is symmetric;
+        docs/theory.md, "Gyroscopic systems"); NaN at invalid points.
     """
 
     parameters: tuple[str, ...]
@@ -122,6 +125,7 @@ class SweepResult:
     verdict: dict[str, np.ndarray]
     abscissa: np.ndarray | None
     n_invalid: int
+    delta: np.ndarray | None = None
 
     @property
     def methods(self) -> tuple[str, ...]:
@@ -153,6 +157,7 @@ class SweepResult:
                for k in ("ratio", "margin", "certified", "verdict")},
             "abscissa": None if self.abscissa is None else self.abscissa.tolist(),
             "n_invalid": self.n_invalid,
+            "delta": None if self.delta is None else self.delta.tolist(),
         }
 
     def columns(self) -> list[str]:
@@ -453,7 +458,7 @@ def _run_chunk(model: Any, names: tuple[str, ...], axes: tuple[np.ndarray, ...],
                 f"{nm}={values[nm][exc.index]:g}" for nm in names)
         raise ModelError(f"model{where}: {exc.detail}") from None
     out: dict[str, Any] = {"n": res.n, "status": res.status}
-    for key in ("alpha", "beta", "gamma", "gamma_d"):
+    for key in ("alpha", "beta", "gamma", "gamma_d", "delta"):
         out[key] = getattr(res, key)
     for m in BATCH_METHODS:
         out[f"ratio_{m}"] = res.ratio[m]
@@ -666,7 +671,7 @@ def _assemble(parts: list[dict[str, Any]], names: tuple[str, ...],
         margin={m: cat(f"margin_{m}") for m in methods},
         certified=certified, verdict=verdict,
         abscissa=cat("abscissa") if exact else None,
-        n_invalid=int(np.count_nonzero(status)),
+        n_invalid=int(np.count_nonzero(status)), delta=cat("delta"),
     )
 
 

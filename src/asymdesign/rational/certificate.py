@@ -268,6 +268,9 @@ class ExactCertificate:
     float_ratio : float or None
         The float ratio ``gamma_d/sqrt(alpha)`` (resp. ``gamma/(beta sqrt(alpha))``) used to
         choose the levels; ``None`` when the float invariants were unavailable or not applicable.
+        For a gyroscopic damping ``(delta r + q^2) / alpha`` with ``r = min(gamma/beta,
+        gamma_d)`` and ``q = gamma_d`` (resp. ``gamma/beta``): below 1 iff the float condition
+        holds.
     refinements : int
         Exact bisection steps used after the float-guided level (0: the first level worked).
     reason : str
