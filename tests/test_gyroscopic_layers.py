@@ -506,11 +506,7 @@ def test_sweep_of_a_gyroscopic_family_is_sound(speed):
         fam = _gyro_family(0.5)
     values = np.linspace(0.0, 4.0, 9)
     for method in ("best", "lyapunov"):
-        try:
-            res = sweep(fam, {"q": values}, method=method, exact=True)
-        except ModelError as exc:  # the batched path does not take a skew Kd (yet)
-            assert "symmetric" in str(exc) or "gyroscopic" in str(exc)
-            continue
+        res = sweep(fam, {"q": values}, method=method, exact=True)
         key = "best" if method == "best" else method
         for i, q in enumerate(values):
             if res.certified[key][i]:

@@ -474,9 +474,9 @@ def _block(raw: dict[str, np.ndarray], stacked: dict[str, bool], N: int, offset:
                 absc = np.ldexp(stacked_abscissa(kp_w, kd_w, n, N), -s)
             for i in np.flatnonzero(redo & (status == STATUS_OK)):
                 absc[i] = _item_abscissa(entered, i)
-            # Kd = 0: the spectrum is symmetric about the imaginary axis, abscissa >= 0
-            # (as asymdesign.spectrum.spectral_abscissa)
-            undamped = np.broadcast_to(~np.any(entered["Kd"] != 0, axis=(1, 2)), (N,))
+            # D = 0 (no damping, or a purely gyroscopic one): the eigenvalues sum to
+            # -trace(M^{-1} D) = 0, abscissa >= 0 (as asymdesign.spectrum.undamped)
+            undamped = np.broadcast_to(~np.any(mats["Kd"] != 0, axis=(1, 2)), (N,))
             absc = np.where(undamped, np.maximum(absc, 0.0), absc)
             absc[status != STATUS_OK] = np.nan
     definite[status != STATUS_OK] = True

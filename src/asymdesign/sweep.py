@@ -20,8 +20,9 @@ Models
 Points where ``M`` is not positive definite or ``Kd`` not positive semidefinite, where the model
 returns NaN or infinite entries, or whose figures overflow do not stop the sweep: they get the
 verdict ``"invalid"``, NaN figures, and are counted in ``SweepResult.n_invalid``. A
-non-symmetric ``M`` or ``Kd`` is a model error and raises :class:`~asymdesign.errors.ModelError`
-naming the grid point.
+non-symmetric ``M`` is a model error and raises :class:`~asymdesign.errors.ModelError` naming the
+grid point; a non-symmetric ``Kd`` is a gyroscopic damping, as in ``System`` (e.g. an
+``AffineFamily`` with the damping direction ``D_i = G`` of a rotor speed ``x_i = Omega``).
 
 Study files (``asymdesign sweep STUDY``): a derivation study (:mod:`asymdesign.symbolic.study`)
 with an optional ``[sweep]`` table, parsed by :func:`load_sweep_study`::
@@ -283,14 +284,7 @@ class _AffineModel:
         self.names = tuple(family.names)
 
     def check(self, axes: dict[str, np.ndarray]) -> None:
-        if getattr(self.family, "skew_damping", False) and self._varying() \
-                and not _batch_takes_gyroscopic_errors():
-            raise ModelError("model: the damping Kd + sum_i x_i D_i of this family is not "
-                             "exactly symmetric (a gyroscopic part), and the batched criteria "
-                             "cannot charge the skew part of its rounding yet; certify the "
-                             "points one by one (asymdesign.certify(family.at(x), input_error="
-                             "family.input_error(x))) or prove intervals with "
-                             "asymdesign.proofs.certify_interval")
+        return None
 
     def __call__(self, values: dict[str, np.ndarray]):
         fam = self.family
@@ -334,17 +328,6 @@ class _AffineModel:
             if getattr(self.family, "skew_damping", True):
                 out["G"] = e_d
         return out
-
-
-def _batch_takes_gyroscopic_errors() -> bool:
-    """Whether :func:`asymdesign.batch.evaluate` accepts a gyroscopic ``"G"`` input error."""
-    from .batch import _input_errors
-
-    try:
-        _input_errors({"G": np.zeros(1)}, 1)
-    except ModelError:
-        return False
-    return True
 
 
 class _CallableModel:
@@ -608,7 +591,7 @@ def sweep(model: Any, grid: Mapping[str, Any], *, method: str = "best", exact: b
     ModelError
         Bad grid (unknown or missing parameter, empty or non-finite axis, values outside a
         parameter's declared sign), bad options, or a model that returns wrong shapes or a
-        non-symmetric ``M``/``Kd`` (naming the grid point). Invalid points do not raise.
+        non-symmetric ``M`` (naming the grid point). Invalid points do not raise.
     ImportError
         ``client`` given but ``dask.distributed`` is not installed.
     """
