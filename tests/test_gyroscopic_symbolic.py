@@ -261,32 +261,12 @@ def test_derivation_printers_show_delta_and_the_parts():
 
 
 # --------------------------------------------------------------------------- study files
-def _batch_takes_gyroscopic() -> bool:
-    M = np.eye(2)[None]
-    try:
-        ad.certify_batch(M, np.array([[[1.0, 1.0], [-1.0, 1.0]]]), M)
-    except ad.ModelError:
-        return False
-    return True
-
-
-def _with_sweep(text: str) -> str:
-    """The example with its commented-out sweep analysis restored."""
-    block = ["[[analysis]]", 'type = "sweep"', 'name = "speed"',
-             'title = "Certificate margins over the spin speed"', "exact = true"]
-    commented = "\n".join("# " + line for line in block)
-    assert commented in text
-    return text.replace(commented, "\n".join(block))
-
-
-@pytest.mark.skipif(not _batch_takes_gyroscopic(),
-                    reason="certify_batch does not take a gyroscopic Kd yet (sweeps use it)")
 def test_gyroscopic_example_study_with_sweep(tmp_path):
-    """The example's sweep over the speed (tests/test_study.py runs the example as shipped)."""
-    path = tmp_path / "gyro.toml"
-    path.write_text(_with_sweep(EXAMPLE.read_text(encoding="utf-8")), encoding="utf-8")
+    """The example's sweep over the speed (certify_batch takes a gyroscopic Kd;
+    tests/test_study.py runs the example too)."""
+    assert '[[analysis]]\ntype = "sweep"\nname = "speed"' in EXAMPLE.read_text(encoding="utf-8")
     out = tmp_path / "out"
-    assert main(["study", str(path), "-o", str(out), "--quiet"]) == 0
+    assert main(["study", str(EXAMPLE), "-o", str(out), "--quiet"]) == 0
     results = strict_json((out / "results.json").read_text(encoding="utf-8"))
     sweep = next(a for a in results["analyses"] if a["name"] == "speed")["result"]
     assert all(v == 0 for v in sweep["certified_but_unstable"].values())

@@ -177,6 +177,8 @@ def test_gyroscopic_study(example_runs) -> None:
     assert "K_d = D + G" in (outdir / "derivation.tex").read_text(encoding="utf-8")
     crossings = by_name["whirl"]["result"]["crossings"]
     assert len(crossings) == 1 and crossings[0][0] < 7.2218 < crossings[0][1]
+    speed = by_name["speed"]["result"]  # the batched sweep over the gyroscopic speed
+    assert all(v == 0 for v in speed["certified_but_unstable"].values())
 
 
 def test_two_param_study_chart_and_design(example_runs) -> None:
