@@ -24,6 +24,17 @@ J = np.array([[0.0, 1.0], [-1.0, 0.0]])
 FIGURES = ("alpha", "beta", "gamma", "gamma_d", "delta")
 
 
+def _same(a, b) -> bool:
+    """Equal, NaN equal to NaN (a gyroscopic admissible scale may be NaN)."""
+    if isinstance(a, float) and isinstance(b, float) and math.isnan(a) and math.isnan(b):
+        return True
+    return a == b
+
+
+def _same_certificate(a: ad.Certificate, b: ad.Certificate) -> bool:
+    return all(_same(getattr(a, f), getattr(b, f)) for f in a.__dataclass_fields__)
+
+
 def _bench():
     path = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_gyroscopic.py"
     spec = importlib.util.spec_from_file_location("bench_gyroscopic", path)
@@ -62,11 +73,11 @@ def test_batch_matches_certify_on_gyroscopic_items(n: int) -> None:
         # the batch's own figures give the per-system verdicts bit for bit
         certs = {m: _certificate(res.invariants(i), m, res.rtol) for m in METHODS}
         certs["best"] = best_of(certs)
-        assert res[i] == certs["best"]
+        assert _same_certificate(res[i], certs["best"])
         for m in (*METHODS, "best"):
             c = certs[m]
             for f in ("ratio", "margin", "tolerance", "admissible_scale"):
-                assert getattr(res, f)[m][i] == getattr(c, f), (i, m, f)
+                assert _same(float(getattr(res, f)[m][i]), getattr(c, f)), (i, m, f)
             assert bool(res.certified[m][i]) is c.certified
 
 
@@ -82,7 +93,7 @@ def test_items_on_the_per_system_path_keep_their_gyroscopic_figure() -> None:
     inv = ad.invariants(item)
     assert res.delta[0] == inv.delta and res.err_delta[0] == inv.err_delta
     assert res.invariants(0) == inv
-    assert res[0] == ad.certify(item, proofs=False)
+    assert _same_certificate(res[0], ad.certify(item, proofs=False))
 
 
 def test_g_given_apart_and_the_splitting_rule_of_system() -> None:
@@ -105,7 +116,7 @@ def test_g_given_apart_and_the_splitting_rule_of_system() -> None:
     tiny[:, 0, 1] *= 1 + 1e-14
     res = ad.certify_batch(M, tiny, Kp)
     assert np.all(res.delta == 0.0)
-    assert res[2] == ad.certify(ad.System(M[2], tiny[2], Kp[2]), proofs=False)
+    assert _same_certificate(res[2], ad.certify(ad.System(M[2], tiny[2], Kp[2]), proofs=False))
     with pytest.raises(ad.ModelError, match=r"^G\[1\] \(the gyroscopic matrix\) is not skew"):
         ad.certify_batch(M, D, Kp, G=G + np.eye(3)[None] * (np.arange(6) == 1)[:, None, None])
     with pytest.raises(ad.ModelError, match=r"^Kd\[0\] is not positive semidefinite"):
@@ -183,3 +194,34 @@ def test_no_false_certificates_on_random_and_near_boundary_systems() -> None:
     assert out["proof_false"] == 0
     assert out["near"] > 400
     assert out["certified_best"] > 0.2 * out["stable"]  # not vacuous
+
+
+def test_g_given_apart_charges_the_rounding_of_the_sum_as_certify_does() -> None:
+    """``Kd + G`` rounded on input (System.damping_rounding): the batch charges the same bound,
+    so its figures' errors and verdicts are those of ``System(M, Kd, Kp, G=G)``."""
+    rng = np.random.default_rng(8)
+    systems = [random_mdgkn(rng, n) for n in (2, 3, 3, 4)]
+    for s in systems:
+        D = np.array(s.D) * (1 + 1e-3)  # entries whose sum with G rounds
+        G = np.array(s.G) / 3.0
+        item = ad.System(s.M, D, s.Kp, G=G)
+        assert item.damping_rounding is not None
+        res = ad.certify_batch(s.M, D, s.Kp, G=G)
+        inv = ad.invariants(item)
+        assert res.invariants(0).err_alpha >= inv.err_alpha * (1 - 1e-9)
+        plain = ad.certify_batch(s.M, np.asarray(item.Kd), s.Kp)  # fl(Kd + G) taken as exact
+        assert res.err_alpha[0] > plain.err_alpha[0]
+        for m in METHODS:
+            c = ad.certify(item, m)
+            if abs(c.ratio - 1) > 1e-6:
+                assert res.verdict(m)[0] == c.verdict
+
+
+def test_gyroscopic_admissible_scale_as_the_per_system_certificate() -> None:
+    rng = np.random.default_rng(9)
+    systems = [random_mdgkn(rng, 3) for _ in range(20)]
+    res = ad.certify_batch(*stack_systems(systems))
+    for i in range(len(systems)):
+        for m in METHODS:
+            ref = _certificate(res.invariants(i), m, res.rtol).admissible_scale
+            assert _same(float(res.admissible_scale[m][i]), ref), (i, m)

@@ -52,6 +52,13 @@ def test_exact_system_takes_a_gyroscopic_damping() -> None:
     assert ex.gyroscopic
     assert ex.Kd == tuple(tuple(F(float(x)) for x in row) for row in np.asarray(s.Kd))
     assert ex.to_system().gyroscopic
+    # G given apart: the exact damping is Kd + G itself, not its float sum
+    D, G = np.array([[1.0, 1 / 3], [1 / 3, 1.0]]), np.array([[0.0, 0.1], [-0.1, 0.0]])
+    item = ad.System(np.eye(2), D, np.eye(2), G=G)
+    assert item.damping_rounding is not None
+    ex = ExactSystem.from_system(item)
+    assert ex.Kd == tuple(tuple(F(float(a)) + F(float(b)) for a, b in zip(r, g, strict=True))
+                          for r, g in zip(D, G, strict=True))
 
 
 def test_exact_routh_hurwitz_on_gyroscopic_systems_agrees_with_the_enclosures() -> None:

@@ -248,12 +248,16 @@ def test_gamma_d_never_exceeds_gamma_over_beta() -> None:
         assert inv.gamma_d <= inv.gamma / inv.beta * (1 + 1e-8) + inv.err_gamma_d
 
 
-def test_batch_refuses_gyroscopic_damping() -> None:
+def test_batch_takes_gyroscopic_damping_and_does_not_certify_the_counterexample() -> None:
+    """The units counterexample (unstable) through certify_batch (it refused a gyroscopic Kd
+    before; tests/test_gyroscopic_batch.py has the rest)."""
     Kd = 10 * np.eye(2) - 10 * J
+    ref = ad.invariants(ad.System(np.eye(2), Kd, np.eye(2) + 3 * J))
     for stack in (Kd, np.stack([Kd, Kd])):
         for invalid in ("raise", "mark"):
-            with pytest.raises(ad.ModelError):
-                ad.certify_batch(np.eye(2), stack, np.eye(2) + 3 * J, invalid=invalid)
+            res = ad.certify_batch(np.eye(2), stack, np.eye(2) + 3 * J, invalid=invalid)
+            assert not np.any(res.certified["best"])
+            assert res.delta[0] == pytest.approx(ref.delta) and ref.delta == pytest.approx(10)
 
 
 def test_large_sparse_block_system_near_boundary() -> None:

@@ -64,6 +64,7 @@ from .criteria import (
     invariants,
 )
 from .criteria.kernels import one_norm
+from .criteria.registry import gyroscopic_admissible_scale
 from .criteria.rounding import EPS, damping_formation_error
 from .errors import ItemError, ModelError
 from .rigorous import batched_cholesky
@@ -385,8 +386,13 @@ def _block(raw: dict[str, np.ndarray], stacked: dict[str, bool], N: int, offset:
     stacked = dict(stacked)
     for key, A in raw.items():
         mats[key] = _finite(key, A, N, stacked[key], offset, status, invalid)
-    if "G" in mats:  # given apart: the damping is fl(Kd + G), as System(..., G=G)
-        _check_skew(mats.pop("G"), mats, stacked, offset)
+    if "G" in mats:  # given apart: the damping is fl(Kd + G), as System(..., G=G), whose
+        # rounding is charged as a symmetric and a gyroscopic input error (as criteria does)
+        rounding = _check_skew(mats.pop("G"), mats, stacked, offset)
+        if rounding is not None:
+            rounding = np.broadcast_to(rounding, (N,))
+            base = input_error or {k: np.zeros(N) for k in ("Ks", "Kd", "Ka", "G")}
+            input_error = {**base, "Kd": base["Kd"] + rounding, "G": base["G"] + rounding}
     entered = dict(mats)
     mats["M"], skew["M"] = _symmetrize("M", mats["M"], stacked["M"], offset)
     mats["Kd"], skew["Kd"], G = _split_damping(mats["Kd"])
@@ -534,8 +540,8 @@ def _charge(fig: dict[str, np.ndarray], input_error: dict[str, np.ndarray] | Non
     """Charge per-item input errors (system units) to the scaled figures' errors, in place
     (:func:`asymdesign.criteria.charge_input_error`; ``||D E D|| <= 4^k_max ||E||``), with
     ``d_form`` (scaled units) the formation error of the symmetric damping of gyroscopic items
-    added to the ``Kd`` error. Without ``input_error`` only the items ``gyro`` are charged
-    (as ``criteria``, which charges nothing when there is nothing to charge)."""
+    added to the ``Kd`` error. Only the items with a nonzero error or a gyroscopic part are
+    charged (as ``criteria``, which charges nothing when every input error is zero)."""
     k2 = 2 * k_max
     zero = np.zeros(len(s))
     with np.errstate(over="ignore"):
@@ -548,14 +554,17 @@ def _charge(fig: dict[str, np.ndarray], input_error: dict[str, np.ndarray] | Non
                  "G": np.ldexp(input_error["G"], s + k2)}
     if d_form is not None:
         e["Kd"] = e["Kd"] + d_form
+    charged = np.zeros(len(s), dtype=bool) if gyro is None else gyro
+    if input_error is not None:
+        charged = charged | np.any([input_error[k] != 0 for k in ("Ks", "Kd", "Ka", "G")],
+                                   axis=0)
     errs = charge_input_error(fig["alpha"], fig["beta"], fig["gamma"], fig["gamma_d"],
                               fig["err_alpha"], fig["err_beta"], fig["err_gamma"],
                               fig["err_gamma_d"], e["Ks"], e["Kd"], e["Ka"], e["G"], m_inv,
                               d_inv)
     for key, err in zip(("err_alpha", "err_beta", "err_gamma", "err_gamma_d"), errs,
                         strict=True):
-        err = np.asarray(err, dtype=np.float64)
-        fig[key] = err if input_error is not None else np.where(gyro, err, fig[key])
+        fig[key] = np.where(charged, np.asarray(err, dtype=np.float64), fig[key])
 
 
 def _input_errors(input_error: Any, N: int) -> dict[str, np.ndarray] | None:
@@ -713,7 +722,10 @@ def _split_damping(A: np.ndarray) -> tuple[np.ndarray, np.ndarray | None, np.nda
 def _check_skew(G: np.ndarray, mats: dict[str, np.ndarray], stacked: dict[str, bool],
                 offset: int) -> None:
     """``G`` given apart must be skew per item, ``|G_ij + G_ji| <= SYMMETRY_RTOL max|G|``
-    (the rule of ``System``); ``mats["Kd"]`` becomes ``fl(Kd + G)`` (in place)."""
+    (the rule of ``System``); ``mats["Kd"]`` becomes ``fl(Kd + G)`` (in place). Returns the
+    per-item bound ``max(||E||_1, ||E||_inf) (1 + 2 n eps)`` on the 2-norms of the symmetric and
+    skew parts of its rounding ``E`` (``Kd + G = fl(Kd + G) + E`` exactly, Knuth's TwoSum; the
+    bound of ``criteria.with_damping_rounding``), or ``None`` when every sum was exact."""
     B, n = G.shape[0], G.shape[-1]
     scale = np.abs(G).reshape(B, n * n).max(axis=1) if B else np.zeros(0)
     worst = np.abs(G + np.swapaxes(G, 1, 2)).reshape(B, n * n).max(axis=1) if B else scale
@@ -730,8 +742,20 @@ def _check_skew(G: np.ndarray, mats: dict[str, np.ndarray], stacked: dict[str, b
         k = int(np.argmax(~np.isfinite(total).reshape(total.shape[0], -1).all(axis=1)))
         raise _item_error("Kd", offset + k, stacked["Kd"] or stacked["G"],
                           "+ G overflows the float64 range")
+    with np.errstate(all="ignore"):
+        bb = total - mats["Kd"]
+        E = (mats["Kd"] - (total - bb)) + (G - bb)
+    if not np.all(np.isfinite(E)):
+        k = int(np.argmax(~np.isfinite(E).reshape(E.shape[0], -1).all(axis=1)))
+        raise _item_error("Kd", offset + k, stacked["Kd"] or stacked["G"],
+                          "+ G: the rounding of the sum is not representable (entries near the "
+                          "float64 limit)")
     mats["Kd"] = total
     stacked["Kd"] = stacked["Kd"] or stacked["G"]
+    if not np.any(E):
+        return None
+    norm = np.maximum(one_norm(E), one_norm(np.swapaxes(E, 1, 2)))
+    return norm * (1.0 + 2.0 * n * EPS)
 
 
 def _symmetrize(key: str, A: np.ndarray, stacked: bool, offset: int = 0
@@ -818,6 +842,15 @@ def _assemble(fig: dict[str, np.ndarray], status: np.ndarray, n: int, rtol: floa
                              ("admissible_scale", 0.0), ("tolerance", rtol)):
                 per[m][k] = np.array(per[m][k])
                 per[m][k][semi] = value
+    gyro = fig["delta"] > 0.0
+    if np.any(gyro):  # the admissible scale of a gyroscopic item, as certificate_from_invariants
+        with np.errstate(all="ignore"):
+            for m in names:
+                scale = gyroscopic_admissible_scale(fig["alpha"], fig["beta"], fig["gamma"],
+                                                    fig["gamma_d"], fig["delta"],
+                                                    per[m]["ratio"])
+                per[m]["admissible_scale"] = np.where(gyro & per[m]["applicable"], scale,
+                                                      per[m]["admissible_scale"])
     pick = best_index(per, names)
     per[BEST] = {k: np.take_along_axis(np.stack([per[m][k] for m in names]), pick[None], 0)[0]
                  for k in _FIELDS}

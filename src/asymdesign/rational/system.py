@@ -87,10 +87,18 @@ class ExactSystem:
     # ------------------------------------------------------------------ construction
     @classmethod
     def from_system(cls, system: System) -> ExactSystem:
-        """The exact rational system equal to the float ``system`` (binary values, no rounding)."""
+        """The exact rational system equal to the float ``system`` (binary values, no rounding).
+
+        A damping given as ``Kd`` and ``G`` apart is ``fl(Kd + G) + E`` exactly
+        (:attr:`System.damping_rounding`, TwoSum), so the exact damping is ``Kd + G`` itself."""
         system = system.dense()
-        return cls(to_rational_matrix(np.asarray(system.M), "M"),
-                   to_rational_matrix(np.asarray(system.Kd), "Kd"),
+        Kd = to_rational_matrix(np.asarray(system.Kd), "Kd")
+        E = system.damping_rounding
+        if E is not None:
+            Kd = tuple(tuple(x + y for x, y in zip(r, e, strict=True))
+                       for r, e in zip(Kd, to_rational_matrix(np.asarray(E), "Kd"),
+                                       strict=True))
+        return cls(to_rational_matrix(np.asarray(system.M), "M"), Kd,
                    to_rational_matrix(np.asarray(system.Kp), "Kp"), name=system.name)
 
     # ------------------------------------------------------------------ derived matrices
