@@ -20,8 +20,9 @@ Models
 Points where ``M`` is not positive definite or ``Kd`` not positive semidefinite, where the model
 returns NaN or infinite entries, or whose figures overflow do not stop the sweep: they get the
 verdict ``"invalid"``, NaN figures, and are counted in ``SweepResult.n_invalid``. A
-non-symmetric ``M`` or ``Kd`` is a model error and raises :class:`~asymdesign.errors.ModelError`
-naming the grid point.
+non-symmetric ``M`` is a model error and raises :class:`~asymdesign.errors.ModelError` naming the
+grid point; a non-symmetric ``Kd`` is a gyroscopic damping, as in ``System`` (e.g. an
+``AffineFamily`` with the damping direction ``D_i = G`` of a rotor speed ``x_i = Omega``).
 
 Study files (``asymdesign sweep STUDY``): a derivation study (:mod:`asymdesign.symbolic.study`)
 with an optional ``[sweep]`` table, parsed by :func:`load_sweep_study`::
@@ -105,6 +106,9 @@ class SweepResult:
         Number of invalid points (``M`` not positive definite, ``Kd`` not positive
         semidefinite, non-finite entries, figures out of float range). Points whose ``Kd`` is
         only semidefinite are valid, with every criterion "not applicable".
+    delta : ndarray or None
+        The gyroscopic figure ``||L^{-1} G L^{-T}||_2`` per point (0 where ``Kd`` is symmetric;
+        docs/theory.md, "Gyroscopic systems"); NaN at invalid points.
     """
 
     parameters: tuple[str, ...]
@@ -122,6 +126,7 @@ class SweepResult:
     verdict: dict[str, np.ndarray]
     abscissa: np.ndarray | None
     n_invalid: int
+    delta: np.ndarray | None = None
 
     @property
     def methods(self) -> tuple[str, ...]:
@@ -153,6 +158,7 @@ class SweepResult:
                for k in ("ratio", "margin", "certified", "verdict")},
             "abscissa": None if self.abscissa is None else self.abscissa.tolist(),
             "n_invalid": self.n_invalid,
+            "delta": None if self.delta is None else self.delta.tolist(),
         }
 
     def columns(self) -> list[str]:
@@ -278,14 +284,7 @@ class _AffineModel:
         self.names = tuple(family.names)
 
     def check(self, axes: dict[str, np.ndarray]) -> None:
-        if getattr(self.family, "skew_damping", False) and self._varying() \
-                and not _batch_takes_gyroscopic_errors():
-            raise ModelError("model: the damping Kd + sum_i x_i D_i of this family is not "
-                             "exactly symmetric (a gyroscopic part), and the batched criteria "
-                             "cannot charge the skew part of its rounding yet; certify the "
-                             "points one by one (asymdesign.certify(family.at(x), input_error="
-                             "family.input_error(x))) or prove intervals with "
-                             "asymdesign.proofs.certify_interval")
+        return None
 
     def __call__(self, values: dict[str, np.ndarray]):
         fam = self.family
@@ -329,17 +328,6 @@ class _AffineModel:
             if getattr(self.family, "skew_damping", True):
                 out["G"] = e_d
         return out
-
-
-def _batch_takes_gyroscopic_errors() -> bool:
-    """Whether :func:`asymdesign.batch.evaluate` accepts a gyroscopic ``"G"`` input error."""
-    from .batch import _input_errors
-
-    try:
-        _input_errors({"G": np.zeros(1)}, 1)
-    except ModelError:
-        return False
-    return True
 
 
 class _CallableModel:
@@ -453,7 +441,7 @@ def _run_chunk(model: Any, names: tuple[str, ...], axes: tuple[np.ndarray, ...],
                 f"{nm}={values[nm][exc.index]:g}" for nm in names)
         raise ModelError(f"model{where}: {exc.detail}") from None
     out: dict[str, Any] = {"n": res.n, "status": res.status}
-    for key in ("alpha", "beta", "gamma", "gamma_d"):
+    for key in ("alpha", "beta", "gamma", "gamma_d", "delta"):
         out[key] = getattr(res, key)
     for m in BATCH_METHODS:
         out[f"ratio_{m}"] = res.ratio[m]
@@ -603,7 +591,7 @@ def sweep(model: Any, grid: Mapping[str, Any], *, method: str = "best", exact: b
     ModelError
         Bad grid (unknown or missing parameter, empty or non-finite axis, values outside a
         parameter's declared sign), bad options, or a model that returns wrong shapes or a
-        non-symmetric ``M``/``Kd`` (naming the grid point). Invalid points do not raise.
+        non-symmetric ``M`` (naming the grid point). Invalid points do not raise.
     ImportError
         ``client`` given but ``dask.distributed`` is not installed.
     """
@@ -666,7 +654,7 @@ def _assemble(parts: list[dict[str, Any]], names: tuple[str, ...],
         margin={m: cat(f"margin_{m}") for m in methods},
         certified=certified, verdict=verdict,
         abscissa=cat("abscissa") if exact else None,
-        n_invalid=int(np.count_nonzero(status)),
+        n_invalid=int(np.count_nonzero(status)), delta=cat("delta"),
     )
 
 
