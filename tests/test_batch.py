@@ -90,7 +90,7 @@ def test_matches_certify_gyroscopic(n: int) -> None:
     """Gyroscopic items (a nonsymmetric Kd, tests/test_gyroscopic.py) beside symmetric ones:
     figures (delta too) and verdicts as certify, the verdicts of the batch's own figures bit for
     bit (tests/test_gyroscopic_batch.py has more)."""
-    from test_gyroscopic import random_mdgkn
+    from helpers.systems import random_mdgkn
 
     rng = np.random.default_rng(400 + n)
     systems = [random_mdgkn(rng, n, scale=10 ** rng.uniform(-1, 1)) for _ in range(60)]

@@ -15,25 +15,10 @@ import scipy.sparse as sp
 
 import asymdesign as ad
 from asymdesign.criteria.rounding import gyroscopic_alpha
+from helpers.systems import random_mdgkn
 
 J = np.array([[0.0, 1.0], [-1.0, 0.0]])
 CRITERIA = ("shapiro", "damping_weighted")
-
-
-def random_mdgkn(rng: np.random.Generator, n: int, scale: float = 1.0) -> ad.System:
-    """A random system with SPD M, D, Ks, skew G and N; magnitudes over decades."""
-    def spd(c: float) -> np.ndarray:
-        A = rng.standard_normal((n, n))
-        return c * (A @ A.T / n + 0.05 * np.eye(n))
-
-    def skew(c: float) -> np.ndarray:
-        A = rng.standard_normal((n, n))
-        return c * (A - A.T) / 2
-
-    M, D, Ks = spd(10 ** rng.uniform(-1, 1)), spd(10 ** rng.uniform(-1.5, 1.5)), spd(1.0)
-    G = skew(scale * 10 ** rng.uniform(-2, 1.5))
-    N = skew(scale * 10 ** rng.uniform(-2, 0.5))
-    return ad.System(M, D + G, Ks + N)
 
 
 def test_complex_routh_hurwitz_conditions_match_numpy_roots() -> None:
@@ -170,6 +155,8 @@ def test_gyroscopic_alpha_bounds_cover_the_error_boxes() -> None:
             a_g, err = gyroscopic_alpha(a, da, b, db, g, dg, gd, dgd, dl, ddl)
         r_hi = min((g + dg) / (b - db) if b > db else math.inf, gd + dgd)
         lower = float(a - da) - float(dl + ddl) * r_hi
+        if float(a_g + err) <= 0.0:
+            continue  # alpha_G <= 0 over the whole box: the criteria fail (no lower bound used)
         assert float(a_g - err) <= lower * (1 + 1e-15) + 1e-300 or float(a_g - err) <= lower
 
 

@@ -18,7 +18,7 @@ from asymdesign.criteria import certificate_from_invariants as _certificate
 from asymdesign.design import AffineFamily
 from asymdesign.proofs.enclosures import enclosure
 from asymdesign.sweep import sweep
-from test_gyroscopic import random_mdgkn
+from helpers.systems import random_mdgkn
 
 J = np.array([[0.0, 1.0], [-1.0, 0.0]])
 FIGURES = ("alpha", "beta", "gamma", "gamma_d", "delta")

@@ -16,11 +16,8 @@ from asymdesign.errors import ModelError
 from asymdesign.rational import ExactSystem, certify_exact, hurwitz_exact
 from asymdesign.rational.certificate import (
     CHECK_DELTA,
-    _certify_damping,
-    _certify_shapiro,
-    _Checks,
 )
-from test_gyroscopic import random_mdgkn
+from helpers.systems import random_mdgkn
 
 J = [[0, 1], [-1, 0]]
 METHODS = ("damping_weighted", "shapiro")
@@ -94,17 +91,24 @@ def test_closed_forms_at_and_beside_the_exact_boundary() -> None:
 
 
 def test_no_gyroscopic_part_gives_the_symmetric_exact_certificates() -> None:
+    """G = 0 given apart is no gyroscopic part; the exact verdicts then agree with the float
+    criteria wherever these decide."""
     rng = np.random.default_rng(2)
+    decided = 0
     for _ in range(12):
         s = random_mdgkn(rng, 3)
         plain = ad.System(s.M, s.D, s.Kp)
+        zero = ExactSystem.from_system(ad.System(s.M, s.D, s.Kp, G=np.zeros((3, 3))))
         ex = ExactSystem.from_system(plain)
-        assert not ex.gyroscopic
-        chk = _Checks(ex)
-        assert chk.G is None
-        assert certify_exact(ex, "damping_weighted") == _certify_damping(
-            chk, ex.float_invariants, 200)
-        assert certify_exact(ex, "shapiro") == _certify_shapiro(chk, ex.float_invariants, 200)
+        assert not ex.gyroscopic and not zero.gyroscopic
+        for method in ("damping_weighted", "shapiro"):
+            exact = certify_exact(ex, method)
+            assert exact == certify_exact(zero, method)
+            fl = ad.certify(plain, method=method)
+            if not fl.inconclusive:
+                decided += 1
+                assert exact.certified == fl.certified, (method, exact, fl)
+    assert decided > 12
 
 
 def test_exact_certificates_never_certify_an_unstable_system() -> None:

@@ -53,3 +53,19 @@ def random_system(seed: int, n: int, log_cond: float, skew_factor: float,
     cert = ad.certify(unit, "damping_weighted")
     t = skew_factor * cert.admissible_scale if cert.applicable else skew_factor
     return ad.System(M, Kd, Ks + t * S)
+
+
+def random_mdgkn(rng: np.random.Generator, n: int, scale: float = 1.0) -> ad.System:
+    """A random system with SPD M, D, Ks, skew G and N; magnitudes over decades."""
+    def spd(c: float) -> np.ndarray:
+        A = rng.standard_normal((n, n))
+        return c * (A @ A.T / n + 0.05 * np.eye(n))
+
+    def skew(c: float) -> np.ndarray:
+        A = rng.standard_normal((n, n))
+        return c * (A - A.T) / 2
+
+    M, D, Ks = spd(10 ** rng.uniform(-1, 1)), spd(10 ** rng.uniform(-1.5, 1.5)), spd(1.0)
+    G = skew(scale * 10 ** rng.uniform(-2, 1.5))
+    N = skew(scale * 10 ** rng.uniform(-2, 0.5))
+    return ad.System(M, D + G, Ks + N)

@@ -292,7 +292,9 @@ def gyroscopic_alpha(a: Any, da: Any, b: Any, db: Any, g: Any, dg: Any, gd: Any,
     ``r_hi``, ``r_lo`` the extreme values of ``r`` over the error boxes, plus ``8 eps`` of the
     magnitudes for the few roundings here (each relative ``u``; fewer than eight in a chain)
     and the smallest subnormal. Where ``alpha_G`` is not positive it is returned as 0 (every
-    criterion then fails: ratio ``inf``). Without a gyroscopic part (``dl = ddl = 0``) this is
+    criterion then fails: ratio ``inf``), with error 0 where even its upper bound is not
+    positive (the criterion then fails over the whole box: "not certified", not
+    "inconclusive"). Without a gyroscopic part (``dl = ddl = 0``) this is
     ``(a, da)`` unchanged. Arrays or scalars, under ``np.errstate(all="ignore")``.
     """
     gyro = (dl > 0.0) | (ddl > 0.0)
@@ -307,4 +309,6 @@ def gyroscopic_alpha(a: Any, da: Any, b: Any, db: Any, g: Any, dg: Any, gd: Any,
     slack = 8.0 * EPS * (np.abs(a) + da + up + shift) + SUBNORMAL
     err = maximum(a_g - lo, hi - a_g) + slack
     err = where(err >= 0.0, err, INF)  # NaN (an infinite r against 0) is no bound
+    # alpha_G <= 0 over the whole box: every criterion fails there (not merely inconclusive)
+    err = where(hi + slack + down * 8.0 * EPS <= 0.0, 0.0, err)
     return where(gyro, a_g, a), where(gyro, err, da)
