@@ -4,9 +4,7 @@ random MDGKN systems (the small version of ``benchmarks/bench_gyroscopic.py``)."
 
 from __future__ import annotations
 
-import importlib.util
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -18,6 +16,7 @@ from asymdesign.criteria import certificate_from_invariants as _certificate
 from asymdesign.design import AffineFamily
 from asymdesign.proofs.enclosures import enclosure
 from asymdesign.sweep import sweep
+from helpers.paths import load_benchmark
 from helpers.systems import random_mdgkn
 
 J = np.array([[0.0, 1.0], [-1.0, 0.0]])
@@ -36,11 +35,7 @@ def _same_certificate(a: ad.Certificate, b: ad.Certificate) -> bool:
 
 
 def _bench():
-    path = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_gyroscopic.py"
-    spec = importlib.util.spec_from_file_location("bench_gyroscopic", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_benchmark("bench_gyroscopic")
 
 
 def _systems(seed: int, n: int, count: int) -> list[ad.System]:

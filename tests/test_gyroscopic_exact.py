@@ -4,9 +4,7 @@ systems; unchanged results for G = 0."""
 
 from __future__ import annotations
 
-import importlib.util
 from fractions import Fraction as F
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -17,6 +15,7 @@ from asymdesign.rational import ExactSystem, certify_exact, hurwitz_exact
 from asymdesign.rational.certificate import (
     CHECK_DELTA,
 )
+from helpers.paths import load_benchmark
 from helpers.systems import random_mdgkn
 
 J = [[0, 1], [-1, 0]]
@@ -24,11 +23,7 @@ METHODS = ("damping_weighted", "shapiro")
 
 
 def _bench():
-    path = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_gyroscopic.py"
-    spec = importlib.util.spec_from_file_location("bench_gyroscopic", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_benchmark("bench_gyroscopic")
 
 
 def _iso(d: F, g: F, k: F, nu: F) -> ExactSystem:

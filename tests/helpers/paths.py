@@ -2,11 +2,23 @@
 
 from __future__ import annotations
 
+import importlib.util
 from pathlib import Path
+from types import ModuleType
 
-__all__ = ["EXAMPLES", "ROOT"]
+__all__ = ["EXAMPLES", "ROOT", "load_benchmark"]
 
 #: The repository root (holds ``src/``, ``tests/`` and ``examples/``).
 ROOT = Path(__file__).resolve().parents[2]
 #: The example system, study and grasp files.
 EXAMPLES = ROOT / "examples"
+
+
+def load_benchmark(name: str) -> ModuleType:
+    """The benchmark script ``benchmarks/<name>.py`` imported as a module (its ``main`` is not
+    run), so that a test can run a small version of it."""
+    path = ROOT / "benchmarks" / f"{name}.py"
+    spec = importlib.util.spec_from_file_location(name, path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
