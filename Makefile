@@ -17,7 +17,7 @@ demo: $(STAMP)
 
 # one pytest-xdist worker per core; conftest.py pins BLAS to one thread per worker
 test: $(STAMP)
-	$(BIN)/python -m pytest -q -n auto
+	$(BIN)/python -m pytest -q -n auto --dist loadgroup
 
 # the ROSS cross-checks of tests/test_rotor.py (skipped by `make test` without ROSS): the rotor
 # extra is about 1 GB installed (ROSS pulls numba, pandas, pyarrow, CoolProp, ...)
@@ -26,7 +26,7 @@ test-rotor: $(STAMP)
 	$(BIN)/python -m pytest -q tests/test_rotor.py
 
 lint: $(STAMP)
-	$(BIN)/ruff check src tests benchmarks
+	$(BIN)/ruff check src tests benchmarks conftest.py
 
 bench: $(STAMP)
 	$(BIN)/python -m benchmarks
