@@ -71,6 +71,7 @@ from .rigorous import batched_cholesky
 from .scaling import apply_exponents, equilibration_exponents, unscale
 from .stacked import general_figures, small_figures, stacked_abscissa
 from .system import SYMMETRY_RTOL, System, semidefinite_tolerance
+from .threads import with_blas_limit
 
 __all__ = ["BATCH_METHODS", "VERDICTS", "BatchCertificates", "certify_batch", "stack_systems"]
 
@@ -258,6 +259,7 @@ class BatchCertificates:
 # ---------------------------------------------------------------------------------------------
 # public entry point
 # ---------------------------------------------------------------------------------------------
+@with_blas_limit
 def certify_batch(M: Any, Kd: Any, Kp: Any, method: str = "best", *,
                   rtol: float = DEFAULT_RTOL, invalid: str = "raise",
                   input_error: Any = None, G: Any = None) -> BatchCertificates:

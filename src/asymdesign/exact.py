@@ -40,6 +40,7 @@ from .spectrum import (
     spectral_abscissa,
 )
 from .system import System, as_dense
+from .threads import with_blas_limit
 
 if TYPE_CHECKING:
     from .proofs import IntervalProof
@@ -183,6 +184,7 @@ class Comparison:
         }
 
 
+@with_blas_limit
 def compare(system: System, *, rtol: float = DEFAULT_RTOL, proofs: bool = True) -> Comparison:
     """Run every certificate and the exact spectral abscissa on ``system``.
 

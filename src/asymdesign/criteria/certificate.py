@@ -20,6 +20,7 @@ from ..deprecation import renamed_keyword
 from ..display import render
 from ..errors import ModelError
 from ..system import System
+from ..threads import with_blas_limit
 from .invariants import InputUncertainty, Invariants, invariants
 from .registry import (
     BEST,
@@ -301,6 +302,7 @@ def best_certificate(system: System, *, rtol: float = DEFAULT_RTOL,
     return strongest(certs, tried)
 
 
+@with_blas_limit
 def certify(system: System, method: str = "best", *, rtol: float = DEFAULT_RTOL,
             input_error: InputUncertainty | None = None, path: str = "auto",
             solver: str | None = None, proofs: bool = True) -> Certificate:
