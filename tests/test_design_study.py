@@ -56,6 +56,18 @@ def test_constraints_bind(tmp_path):
     assert res.ok and res.x[0] == pytest.approx(0.25, rel=1e-6)
 
 
+def test_one_file_serves_derive_design_and_sweep(tmp_path, capsys):
+    """A file with [derive], [design] and [sweep] tables is read by all three commands."""
+    text = (STUDY + '[derive]\nmethods = ["shapiro"]\ndomain = [0, 4]\n'
+            + "[sweep]\ns = { min = 0, max = 1, num = 3 }\n")
+    p = _write(tmp_path, text)
+    assert main(["design", str(p)]) == 0
+    assert main(["derive", str(p)]) == 0
+    assert main(["sweep", str(p)]) in (0, 1)
+    out = capsys.readouterr().out
+    assert "max_parameter" in out and "alpha" in out and "s" in out
+
+
 def test_example_studies_run_through_cli(capsys):
     for name in ("design_two_dof.toml", "design_min_damping.toml", "design_angle.toml"):
         assert main(["design", str(EXAMPLES / name), "--json"]) == 0, name

@@ -41,7 +41,15 @@ import sympy as sp
 
 from ..criteria import METHODS
 from ..errors import ModelError
-from ..files import DesignSection, Located, load_file, parse_design_section, parse_header, table
+from ..files import (
+    SHARED_SECTIONS,
+    DesignSection,
+    Located,
+    load_file,
+    parse_design_section,
+    parse_header,
+    table,
+)
 from ..symbolic.parametric import ParametricSystem
 from ..symbolic.study import parametric_system
 from .family import AffineFamily, LinearConstraints, affine_parts
@@ -118,7 +126,7 @@ def design_study(system: ParametricSystem, section: DesignSection, *, name: str 
 
 
 def _build(loc: Located, data: dict[str, Any]) -> DesignStudy:
-    header = parse_header(loc, data, ("design",), allow_no_parameters=True)
+    header = parse_header(loc, data, SHARED_SECTIONS, allow_no_parameters=True)
     section = parse_design_section(loc, table(loc, data, "design", True), header.symbols,
                                    problems=PROBLEMS, methods=METHODS)
     return design_study(parametric_system(header, loc), section, name=header.name,

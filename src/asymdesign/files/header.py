@@ -38,9 +38,9 @@ HEADER_KEYS = ("name", "description", "parameters", "system")
 ASSUMPTIONS = ("real", "positive", "nonnegative")
 #: The matrices of ``[system]``.
 MATRICES = ("M", "Kd", "Kp")
-#: Sections that may share one parametric file (``asymdesign derive`` and ``asymdesign sweep``
-#: read the same file, each its own section and ignoring the other's).
-SHARED_SECTIONS = ("derive", "sweep")
+#: Sections that may share one parametric file (``asymdesign derive``, ``asymdesign design`` and
+#: ``asymdesign sweep`` read the same file, each its own section and ignoring the others').
+SHARED_SECTIONS = ("derive", "design", "sweep")
 
 
 @dataclass(frozen=True)
