@@ -62,14 +62,46 @@ def test_wedge_json_and_mu(capsys):
                          "--json")
     assert code == 0, err
     data = strict_json(out)
-    assert len(data["phi"]) == 5
-    assert math.isclose(math.degrees(data["phi"][-1]), 30.0)
-    assert math.isclose(data["phi_friction"], math.atan(1.2))
+    assert len(data["phi_rad"]) == 5
+    assert math.isclose(math.degrees(data["phi_rad"][-1]), 30.0)
+    assert math.isclose(data["phi_friction_rad"], math.atan(1.2))
+    assert math.isclose(data["phi_friction_deg"], math.degrees(math.atan(1.2)))
     assert data["params"]["mu"] == 1.2
-    for key in ("alpha", "beta", "gamma", "gamma_d", "abscissa", "certified", "phi_shapiro",
-                "phi_damping_weighted", "phi_exact", "stable_to_friction_limit"):
+    for key in ("alpha", "beta", "gamma", "gamma_d", "abscissa", "certified", "phi_shapiro_rad",
+                "phi_damping_weighted_rad", "phi_exact_rad", "stable_to_friction_limit"):
         assert key in data
-    assert data["phi_shapiro"] < data["phi_damping_weighted"] < data["phi_friction"]
+    # --phi-max 30 ends the examined range: every limit lies in it
+    assert math.isclose(data["phi_max_deg"], 30.0)
+    assert data["phi_shapiro_deg"] <= data["phi_damping_weighted_deg"] <= 30.0
+    assert data["phi_limit_deg"] > 30.0
+    assert data["stable_to_phi_max"] and not data["stable_to_friction_limit"]
+
+
+def test_wedge_json_keys_name_their_unit(capsys):
+    """Issue 18: JSON ``phi_max`` was the friction limit in radians beside --phi-max in degrees."""
+    code, out, err = run(capsys, "grasp", "wedge", "--n", 3, "--phi-max", 20, "--json")
+    assert code == 0, err
+    data = strict_json(out)
+    angles = [k for k in data if k.startswith(("phi", "exact_bracket"))]
+    assert angles and all(k.endswith(("_rad", "_deg")) for k in angles), angles
+    for key in ("phi_shapiro", "phi_damping_weighted", "phi_max", "phi_limit", "phi_friction"):
+        if data[f"{key}_rad"] is not None:
+            assert math.isclose(math.degrees(data[f"{key}_rad"]), data[f"{key}_deg"])
+
+
+def test_wedge_phi_max_limits_the_reported_limits(capsys):
+    """Issue 18: --phi-max 30 trimmed the table but still reported the 31.98 deg limit."""
+    code, out, err = run(capsys, "grasp", "wedge", "--n", 7, "--phi-max", 30)
+    assert code == 0, err
+    limits = out.split("limits on the head angle phi")[1]
+    assert "31.98" not in limits
+    assert "examined on [0, 30.0000 deg]" in limits
+    line = next(ln for ln in limits.splitlines() if "damping-weighted bound" in ln)
+    assert "phi <= 30.0000 deg" in line and "beyond phi-max" in line
+    line = next(ln for ln in limits.splitlines() if ln.strip().startswith("exact"))
+    assert "stable up to phi-max 30.0000 deg" in line and "friction limit" not in line
+    assert "Theorem 1 (shapiro)     phi <= 28.1" in limits  # inside the range: unchanged
+    assert "41.9872 deg (beyond phi-max)" in limits
 
 
 @pytest.mark.parametrize("argv", [
@@ -157,11 +189,24 @@ def test_plot_wedge_into_axes_and_exact_line(wedge_study, tmp_path):
     fig = Figure()
     ax = fig.add_subplot()
     lost = replace(wedge_study, phi_exact=0.7, exact_bracket=(0.69, 0.71),
-                   stable_to_friction_limit=False)
+                   stable_to_friction_limit=False, stable_to_phi_max=False)
     out = plot_wedge(lost, tmp_path / "w.svg", ax=ax)
     assert out is fig
     assert len(_vertical_lines(ax)) == 4
     assert (tmp_path / "w.svg").stat().st_size > 0
+
+
+def test_plot_wedge_clipped_at_phi_max():
+    from asymdesign.grasp.wedge import wedge_study as study
+    from asymdesign.plot import plot_wedge_margins
+
+    st = study(phi_max=math.radians(20), n_grid=5)
+    ax = plot_wedge_margins(st)
+    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert any("friction" in t and "beyond phi-max" in t for t in labels), labels
+    assert sum("clipped at phi-max" in t for t in labels) == 2, labels
+    assert any("stable up to phi-max 20.00 deg" in t for t in labels), labels
+    assert all(v <= 20.0 + 1e-9 for v in _vertical_lines(ax))
 
 
 # ---------------------------------------------------------------------------------------------

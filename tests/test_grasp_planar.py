@@ -327,6 +327,31 @@ def test_wedge_study_certified_are_exactly_stable() -> None:
     d = s.to_dict()
     assert d["params"]["mu"] == 0.9 and d["params"]["squeeze"] == 5.0
     assert len(d["alpha"]) == 13
+    # radians in the API, degrees through the *_deg helpers (issue 18)
+    assert s.phi_shapiro_deg == pytest.approx(math.degrees(s.phi_shapiro))
+    assert s.phi_friction_deg == pytest.approx(math.degrees(math.atan(0.9)))
+    assert s.phi_max == s.phi_limit and not any(s.reached_max.values())
+    assert d["phi_shapiro_rad"] == s.phi_shapiro and d["phi_shapiro_deg"] == s.phi_shapiro_deg
+
+
+def test_wedge_study_phi_max_bounds_the_search() -> None:
+    """Issue 18: the limits were searched up to the friction limit whatever the range asked."""
+    top = math.radians(20.0)
+    s = wedge_study(phi_max=top, n_grid=5, xtol=1e-6)
+    assert s.phi_max == top and s.phi[-1] == top and s.phi_limit > top
+    # both criteria certify all of [0, 20 deg]: clipped there, flagged as reaching phi_max
+    assert s.phi_shapiro == top and s.phi_damping_weighted == top
+    assert s.reached_max == {"shapiro": True, "damping_weighted": True}
+    assert s.stable_to_phi_max and not s.stable_to_friction_limit and s.phi_exact is None
+    mid = wedge_study(phi_max=math.radians(30.0), n_grid=9, xtol=1e-6)
+    assert mid.reached_max == {"shapiro": False, "damping_weighted": True}
+    assert mid.phi_shapiro_deg == pytest.approx(28.119, abs=1e-3)
+
+
+@pytest.mark.parametrize("phi_max", [0.0, -0.1, math.nan, 1.0])
+def test_wedge_study_bad_phi_max(phi_max) -> None:
+    with pytest.raises(ModelError, match="phi_max"):
+        wedge_study(phi_max=phi_max, n_grid=3)
 
 
 def test_wedge_less_damping_shrinks_certified_range_not_exact() -> None:

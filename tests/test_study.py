@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 import csv
 import json
 import re
@@ -202,7 +203,8 @@ def test_grasp_study(example_runs) -> None:
     results = json.loads((outdir / "results.json").read_text(encoding="utf-8"))
     wedge = results["analyses"][0]["result"]
     w = wedge["wedge"]
-    assert 0 < w["phi_shapiro"] < w["phi_damping_weighted"] <= w["phi_friction"]
+    assert 0 < w["phi_shapiro_rad"] < w["phi_damping_weighted_rad"] <= w["phi_friction_rad"]
+    assert w["phi_shapiro_deg"] == pytest.approx(math.degrees(w["phi_shapiro_rad"]))
     pre = wedge["preload"]
     assert pre["kind"] == "force" and pre["phi_deg"] == 25
     assert pre["criteria"]["shapiro"]["t"] < pre["criteria"]["damping_weighted"]["t"]

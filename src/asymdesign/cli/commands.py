@@ -145,7 +145,7 @@ def _grasp_wedge(args: argparse.Namespace) -> int:
     from ..grasp.wedge import wedge_grasp, wedge_study
 
     try:
-        study = wedge_study(np.linspace(0.0, top, n), **params)
+        study = wedge_study(np.linspace(0.0, top, n), phi_max=top, **params)
         g0 = wedge_grasp(0.0, check_jacobian=False, **params)
     except ModelError as exc:
         return error(exc)
@@ -157,7 +157,8 @@ def _grasp_wedge(args: argparse.Namespace) -> int:
         except (OSError, ValueError) as exc:
             return error(f"cannot write {args.plot}: {exc}")
     _emit(args, study.to_dict,
-          lambda: text_lines(study, w0=g0.description["wedge"], plot=args.plot))
+          lambda: text_lines(study, w0=g0.description["wedge"], plot=args.plot,
+                             max_option="--phi-max"))
     return 0
 
 

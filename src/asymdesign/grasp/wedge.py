@@ -134,7 +134,9 @@ def wedge_grasp(phi: float, *, check_jacobian: bool = True, **params: Any) -> Pl
     Parameters
     ----------
     phi : float
-        Head angle, ``0 <= phi < atan(mu)`` (else ``ModelError``: outside the friction cone).
+        Head angle in **radians** (``math.radians(25)`` for 25 degrees), ``0 <= phi < pi/2``
+        and small enough for the part (else ``ModelError``); beyond ``atan(mu)`` the builder's
+        friction check fails (finger B slips).
     check_jacobian : bool
         Passed to :func:`~asymdesign.grasp.planar.build_grasp`.
     **params
@@ -193,6 +195,10 @@ def _describe(p: dict[str, Any], law: Any, phi: float, mass: float, inertia: flo
 class WedgeStudy:
     """Certificates and the exact stability over the head angle ``phi``.
 
+    Every angle is in **radians** (the unit of the Python API); the ``*_deg`` properties give the
+    limits in degrees, and :meth:`to_dict` names the unit in each key (``phi_shapiro_rad``,
+    ``phi_shapiro_deg``, ...).
+
     Attributes
     ----------
     params : dict
@@ -205,18 +211,31 @@ class WedgeStudy:
     certified : dict of str to numpy.ndarray of bool
         Per criterion (``"shapiro"``, ``"damping_weighted"``).
     phi_shapiro, phi_damping_weighted : float or None
-        Largest ``phi`` certified on ``[0, phi]`` (grid scan then bisection; ``None`` if
-        ``phi = 0`` is not certified).
+        Largest ``phi`` (radians) certified on ``[0, phi]`` (grid scan on ``[0, phi_max]`` then
+        bisection; ``None`` if ``phi = 0`` is not certified). When the criterion certifies every
+        grid point (``reached_max[name]``) this is ``phi_max``: the limit is clipped there and
+        lies beyond it.
     phi_exact : float or None
-        First loss of exact stability (bracketed sign change of the spectral abscissa, Brent);
-        ``None`` when stable on the whole range ``[0, phi_max]``.
+        First loss of exact stability in ``[0, phi_max]`` (radians; bracketed sign change of the
+        spectral abscissa, Brent); ``None`` when stable on the whole range.
     exact_bracket : tuple of float or None
+        Grid bracket of ``phi_exact`` (radians).
     phi_friction : float
-        ``atan(mu)``.
+        Friction limit ``atan(mu)`` (radians).
     phi_max : float
-        Upper end of the scanned range (just below the friction or geometric limit).
+        Upper end of the examined range (radians): the requested ``phi_max`` of
+        :func:`wedge_study`, else ``phi_limit``. Nothing beyond it is examined.
     stable_to_friction_limit : bool
-        True when exact stability holds on every grid point up to ``phi_max``.
+        True when exact stability holds on every grid point of ``[0, phi_max]`` and the range
+        reaches the wedge's own limit (``phi_max = phi_limit``).
+    phi_limit : float
+        The wedge's own limit (radians, :func:`wedge_phi_limit`): just below the friction limit
+        or the geometric limit of the part.
+    reached_max : dict of str to bool
+        Per criterion: True when it certifies every grid point up to ``phi_max`` (its limit is
+        then reported as ``phi_max``, clipped: beyond ``phi_max``).
+    stable_to_phi_max : bool
+        True when exact stability holds on every grid point of ``[0, phi_max]``.
     """
 
     params: dict[str, Any]
@@ -235,22 +254,65 @@ class WedgeStudy:
     phi_friction: float
     phi_max: float
     stable_to_friction_limit: bool
+    phi_limit: float
+    reached_max: dict[str, bool]
+    stable_to_phi_max: bool
+
+    @property
+    def phi_shapiro_deg(self) -> float | None:
+        """:attr:`phi_shapiro` in degrees (``None`` when ``phi = 0`` is not certified)."""
+        return _deg(self.phi_shapiro)
+
+    @property
+    def phi_damping_weighted_deg(self) -> float | None:
+        """:attr:`phi_damping_weighted` in degrees."""
+        return _deg(self.phi_damping_weighted)
+
+    @property
+    def phi_exact_deg(self) -> float | None:
+        """:attr:`phi_exact` in degrees (``None`` when stable on ``[0, phi_max]``)."""
+        return _deg(self.phi_exact)
+
+    @property
+    def phi_friction_deg(self) -> float:
+        """:attr:`phi_friction` (``atan(mu)``) in degrees."""
+        return math.degrees(self.phi_friction)
+
+    @property
+    def phi_max_deg(self) -> float:
+        """:attr:`phi_max` (end of the examined range) in degrees."""
+        return math.degrees(self.phi_max)
+
+    @property
+    def phi_limit_deg(self) -> float:
+        """:attr:`phi_limit` (the wedge's own limit) in degrees."""
+        return math.degrees(self.phi_limit)
 
     def to_dict(self) -> dict[str, Any]:
+        """The study with the unit in every angle's key: ``phi_rad`` (the samples),
+        ``phi_shapiro_rad``/``_deg``, ``phi_damping_weighted_rad``/``_deg``,
+        ``phi_exact_rad``/``_deg``, ``exact_bracket_rad``, ``phi_friction_rad``/``_deg``,
+        ``phi_max_rad``/``_deg`` (end of the examined range), ``phi_limit_rad``/``_deg``,
+        with the invariants, ``certified``, ``reached_max``, ``stable_to_phi_max`` and
+        ``stable_to_friction_limit``."""
         arr = {k: getattr(self, k).tolist()
-               for k in ("phi", "alpha", "beta", "gamma", "gamma_d", "ka_norm", "abscissa")}
-        return {
-            "params": self.params,
-            **arr,
-            "certified": {k: v.tolist() for k, v in self.certified.items()},
-            "phi_shapiro": self.phi_shapiro,
-            "phi_damping_weighted": self.phi_damping_weighted,
-            "phi_exact": self.phi_exact,
-            "exact_bracket": None if self.exact_bracket is None else list(self.exact_bracket),
-            "phi_friction": self.phi_friction,
-            "phi_max": self.phi_max,
-            "stable_to_friction_limit": self.stable_to_friction_limit,
-        }
+               for k in ("alpha", "beta", "gamma", "gamma_d", "ka_norm", "abscissa")}
+        out: dict[str, Any] = {"params": self.params, "phi_rad": self.phi.tolist(), **arr,
+                               "certified": {k: v.tolist() for k, v in self.certified.items()}}
+        for key in ("phi_shapiro", "phi_damping_weighted", "phi_exact", "phi_friction",
+                    "phi_max", "phi_limit"):
+            out[f"{key}_rad"] = getattr(self, key)
+            out[f"{key}_deg"] = getattr(self, f"{key}_deg")
+        out["exact_bracket_rad"] = (None if self.exact_bracket is None
+                                    else list(self.exact_bracket))
+        out["reached_max"] = dict(self.reached_max)
+        out["stable_to_phi_max"] = self.stable_to_phi_max
+        out["stable_to_friction_limit"] = self.stable_to_friction_limit
+        return out
+
+
+def _deg(x: float | None) -> float | None:
+    return None if x is None else math.degrees(x)
 
 
 def wedge_phi_limit(p: dict[str, Any], mu: float | None = None) -> float:
@@ -274,14 +336,22 @@ def wedge_phi_limit(p: dict[str, Any], mu: float | None = None) -> float:
     return min(math.atan(float(p["mu"] if mu is None else mu)), geo) * (1.0 - 1e-6)
 
 
-def wedge_study(phis: Sequence[float] | None = None, *, n_grid: int = 41, xtol: float = 1e-8,
-                **params: Any) -> WedgeStudy:
+def wedge_study(phis: Sequence[float] | None = None, *, phi_max: float | None = None,
+                n_grid: int = 41, xtol: float = 1e-8, **params: Any) -> WedgeStudy:
     """Largest head angle by Theorem 1, by the damping-weighted bound, and exactly.
+
+    All angles are in radians (:class:`WedgeStudy` has ``*_deg`` properties for degrees).
 
     Parameters
     ----------
     phis : sequence of float, optional
-        Sample angles for the reported curves; default ``n_grid`` points on ``[0, phi_max]``.
+        Sample angles (radians) for the reported curves; default ``n_grid`` points on
+        ``[0, phi_max]``.
+    phi_max : float, optional
+        End of the examined range (radians), ``0 < phi_max <= wedge_phi_limit(...)``; default the
+        wedge's own limit (:func:`wedge_phi_limit`). The limits are searched on ``[0, phi_max]``
+        only: a criterion certifying the whole range reports ``phi_max`` with
+        ``reached_max[name] = True`` (its limit lies beyond).
     n_grid : int
         Grid of the boundary search (:func:`asymdesign.exact.stability_boundary`).
     xtol : float
@@ -292,11 +362,27 @@ def wedge_study(phis: Sequence[float] | None = None, *, n_grid: int = 41, xtol: 
     Returns
     -------
     WedgeStudy
+
+    Raises
+    ------
+    ModelError
+        Unknown parameters; ``phi_max`` not positive or beyond the wedge's limit.
     """
     p = wedge_params(**params)
     law = _law(p)
     p["law"] = law
-    hi = wedge_phi_limit(p, law.mu)
+    limit = wedge_phi_limit(p, law.mu)
+    hi = limit
+    if phi_max is not None:
+        phi_max = float(phi_max)
+        if not math.isfinite(phi_max) or phi_max <= 0:
+            raise ModelError(f"phi_max = {phi_max!r} rad must be positive")
+        if phi_max > limit:
+            raise ModelError(f"phi_max = {phi_max:.6g} rad ({math.degrees(phi_max):.4f} deg) is "
+                             f"beyond the wedge's limit {limit:.6g} rad "
+                             f"({math.degrees(limit):.4f} deg: friction limit atan(mu) or "
+                             "geometry)")
+        hi = phi_max
 
     def family(t: float) -> System:
         return wedge_grasp(t, check_jacobian=False, **p).system
@@ -318,6 +404,7 @@ def wedge_study(phis: Sequence[float] | None = None, *, n_grid: int = 41, xtol: 
             cert[m].append(certs[m].certified)
     ex = boundary.exact
     lost = ex.found and ex.direction == "loses stability"
+    stable = bool(ex.stable_at_lo and not ex.found)
     return WedgeStudy(
         params={k: v for k, v in p.items() if k != "law"}
         | {"law": law.to_dict() if hasattr(law, "to_dict") else repr(law)},
@@ -335,5 +422,8 @@ def wedge_study(phis: Sequence[float] | None = None, *, n_grid: int = 41, xtol: 
         exact_bracket=ex.bracket if lost else None,
         phi_friction=math.atan(float(law.mu)),
         phi_max=hi,
-        stable_to_friction_limit=bool(ex.stable_at_lo and not ex.found),
+        stable_to_friction_limit=stable and hi == limit,
+        phi_limit=limit,
+        reached_max={m: bool(boundary.criteria[m].reached_hi) for m in cert},
+        stable_to_phi_max=stable,
     )

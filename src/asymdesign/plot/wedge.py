@@ -70,7 +70,10 @@ def plot_wedge_margins(study: Any, path: str | os.PathLike[str] | None = None,
         The axes drawn into (the figure is ``ax.figure``): curves ``1 - ratio`` of both criteria
         (positive = certified) over ``phi`` in degrees, a zero line, and vertical lines at the
         Theorem 1 limit, the damping-weighted limit, the exact limit (when exact stability is lost
-        inside the range) and the friction limit ``atan(mu)``.
+        inside the range) and the friction limit ``atan(mu)``. When the study's range ends at a
+        requested ``phi_max`` before the wedge's own limit, a limit beyond it is named in the
+        legend ("beyond phi-max") but not drawn, and a criterion certified on the whole range
+        is labelled "clipped at phi-max".
     """
     from matplotlib.figure import Figure
 
@@ -86,15 +89,27 @@ def plot_wedge_margins(study: Any, path: str | os.PathLike[str] | None = None,
     ax.plot(deg, margins["damping_weighted"], color="tab:orange", lw=1.8,
             label="damping-weighted: 1 - gamma_d / sqrt(alpha)")
     ax.axhline(0.0, color="0.6", lw=0.8)
+    phi_max = getattr(study, "phi_max", None)
+    clipped = phi_max is not None and phi_max < getattr(study, "phi_limit", phi_max)
+    reached = getattr(study, "reached_max", {})
     for key, label, colour, style in _LIMITS:
         value = getattr(study, key, None)
         if value is None or not math.isfinite(value):
             continue
         d = math.degrees(value)
-        ax.axvline(d, color=colour, ls=style, lw=1.2, label=f"{label} {d:.2f} deg")
-    if getattr(study, "phi_exact", None) is None and getattr(study, "stable_to_friction_limit",
-                                                             False):
-        ax.plot([], [], " ", label="exact: stable up to the friction limit")
+        if clipped and value > phi_max:  # outside the examined range: named, not drawn
+            ax.plot([], [], color=colour, ls=style, lw=1.2,
+                    label=f"{label} {d:.2f} deg (beyond phi-max)")
+            continue
+        note = (" (clipped at phi-max: limit beyond)"
+                if clipped and reached.get(key.removeprefix("phi_"), False) else "")
+        ax.axvline(d, color=colour, ls=style, lw=1.2, label=f"{label} {d:.2f} deg{note}")
+    if getattr(study, "phi_exact", None) is None:
+        if getattr(study, "stable_to_friction_limit", False):
+            ax.plot([], [], " ", label="exact: stable up to the friction limit")
+        elif clipped and getattr(study, "stable_to_phi_max", False):
+            ax.plot([], [], " ", label=f"exact: stable up to phi-max "
+                                       f"{math.degrees(phi_max):.2f} deg")
     ax.set_xlabel("head angle phi [deg]")
     ax.set_ylabel("certificate margin 1 - ratio [-]")
     ax.set_title("Wedge grasp: certified margins vs head angle")

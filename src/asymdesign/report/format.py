@@ -28,6 +28,7 @@ __all__ = [
     "percent",
     "point_text",
     "set_text",
+    "wedge_limit_texts",
 ]
 
 
@@ -60,6 +61,57 @@ def percent(x: float | None) -> str:
 def degrees(x: float | None) -> str:
     """An angle in radians shown in degrees with four decimals (``-`` for None)."""
     return "-" if x is None else f"{math.degrees(x):.4f} deg"
+
+
+def wedge_limit_texts(st: Any, max_option: str = "phi_max") -> dict[str, str]:
+    """The limits of a :class:`~asymdesign.grasp.wedge.WedgeStudy` in words, in degrees.
+
+    Parameters
+    ----------
+    st : WedgeStudy
+    max_option : str
+        How the reader set the end of the range (``"--phi-max"`` on the command line,
+        ``"phi_max_deg"`` in a study file): named in ``"range"`` when the range ends before the
+        wedge's own limit (then a limit beyond it reads "beyond phi-max").
+
+    Returns
+    -------
+    dict of str to str
+        ``"shapiro"``, ``"damping_weighted"``: ``phi <= X deg``, clipped at ``phi_max`` when
+        the criterion certifies the whole range (then said so); ``"exact"``: the first loss of
+        stability, or how far it holds; ``"friction"``: ``atan(mu) = X deg``, flagged beyond
+        phi-max when the range ends before it; ``"range"``: the examined range.
+    """
+    clipped = st.phi_max < st.phi_limit
+    end = ("the friction limit" if st.phi_limit >= st.phi_friction * (1 - 1e-5) else
+           f"{degrees(st.phi_limit)} (the geometric limit of the part)")
+    out: dict[str, str] = {}
+    for m in ("shapiro", "damping_weighted"):
+        phi = getattr(st, f"phi_{m}")
+        if phi is None:
+            out[m] = "- (phi = 0 not certified)"
+        elif st.reached_max.get(m, False):
+            out[m] = (f"phi <= {degrees(phi)} (certified on the whole range: clipped, the limit "
+                      "is beyond phi-max)" if clipped else
+                      f"phi <= {degrees(phi)} (certified up to {end})")
+        else:
+            out[m] = f"phi <= {degrees(phi)}"
+    if st.phi_exact is not None:
+        lo, hi = st.exact_bracket or (st.phi_exact, st.phi_exact)
+        out["exact"] = (f"phi <  {degrees(st.phi_exact)} (stability lost in the grid bracket "
+                        f"[{math.degrees(lo):.4f}, {math.degrees(hi):.4f}] deg)")
+    elif st.stable_to_phi_max:
+        out["exact"] = (f"stable up to phi-max {degrees(st.phi_max)} (beyond phi-max not "
+                        "examined)" if clipped else f"stable up to {end}")
+    else:
+        out["exact"] = "not stable at phi = 0"
+    out["friction"] = f"atan(mu) = {degrees(st.phi_friction)}" + (
+        " (beyond phi-max)" if clipped else "")
+    out["range"] = (f"[0, {degrees(st.phi_max)}]"
+                    + (f" (phi-max, set by {max_option}; the wedge's own limit is "
+                       f"{degrees(st.phi_limit)})"
+                       if clipped else ""))
+    return out
 
 
 def point_text(names: Sequence[str], x: Any) -> str:

@@ -8,7 +8,6 @@ readable lines they show (progress output, ``report.md``, ``results.json``'s ``s
 
 from __future__ import annotations
 
-import math
 import os
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -24,6 +23,7 @@ from .format import (
     percent,
     point_text,
     set_text,
+    wedge_limit_texts,
 )
 
 __all__ = [
@@ -411,23 +411,23 @@ def _share(a: float | None, b: float) -> float | None:
     return None if a is None or not b else a / b
 
 
-def wedge_summary(p: Mapping[str, Any], st: Any) -> list[str]:
-    """The certified and exact limits of the head angle and the friction limit."""
-    out = [f"wedge grasp (mu = {p['mu']:g}, squeeze {p['squeeze']:g} N): Theorem 1 certifies "
-           f"phi <= {degrees(st.phi_shapiro)}, damping-weighted phi <= "
-           f"{degrees(st.phi_damping_weighted)} (bisection, xtol 1e-8 rad)"]
-    if st.phi_exact is not None:
-        lo, hi_b = st.exact_bracket
-        out.append(f"exact: stability lost at phi = {degrees(st.phi_exact)} (Brent, bracket "
-                   f"[{math.degrees(lo):.4f}, {math.degrees(hi_b):.4f}] deg)")
-    elif st.stable_to_friction_limit:
-        out.append(f"exact: stable up to the end of the range phi = {degrees(st.phi_max)} (no "
-                   "sign change of the spectral abscissa on the grid)")
-    else:
-        out.append("exact: not stable at phi = 0")
-    out.append(f"friction limit atan(mu) = {degrees(st.phi_friction)}; certified share of it: "
-               f"Theorem 1 {percent(_share(st.phi_shapiro, st.phi_friction))}, damping-weighted "
-               f"{percent(_share(st.phi_damping_weighted, st.phi_friction))}")
+def wedge_summary(p: Mapping[str, Any], st: Any, max_option: str = "phi_max_deg") -> list[str]:
+    """The certified and exact limits of the head angle (degrees) and the friction limit.
+
+    ``max_option`` names the key that set the end of the range (see
+    :func:`asymdesign.report.format.wedge_limit_texts`).
+    """
+    lim = wedge_limit_texts(st, max_option)
+    out = [f"wedge grasp (mu = {p['mu']:g}, squeeze {p['squeeze']:g} N), head angle phi examined "
+           f"on {lim['range']}: Theorem 1 certifies {lim['shapiro']}, damping-weighted "
+           f"{lim['damping_weighted']} (bisection, xtol 1e-8 rad)",
+           f"exact: {lim['exact']}"]
+    share = ">= " if st.phi_max < st.phi_limit else ""
+    def frac(m: str) -> str:
+        return (share if st.reached_max.get(m, False) else "") + percent(
+            _share(getattr(st, f"phi_{m}"), st.phi_friction))
+    out.append(f"friction limit {lim['friction']}; certified share of it: "
+               f"Theorem 1 {frac('shapiro')}, damping-weighted {frac('damping_weighted')}")
     return out
 
 
@@ -436,13 +436,20 @@ def wedge_preload_head(phi_deg: float) -> str:
     return f"preload at phi = {phi_deg:g} deg:"
 
 
-def wedge_headline(st: Any) -> str:
-    """One line: the certified, exact and friction limits of the head angle."""
-    return (f"phi <= {degrees(st.phi_shapiro)} (Theorem 1), "
-            f"{degrees(st.phi_damping_weighted)} (damping-weighted); exact: "
-            + (degrees(st.phi_exact) if st.phi_exact is not None else
-               f"stable to {degrees(st.phi_max)}")
-            + f"; friction limit {degrees(st.phi_friction)}")
+def wedge_headline(st: Any, max_option: str = "phi_max_deg") -> str:
+    """One line: the certified, exact and friction limits of the head angle (degrees)."""
+    clipped = st.phi_max < st.phi_limit
+
+    def crit(m: str) -> str:
+        text = degrees(getattr(st, f"phi_{m}"))
+        return text + (" (beyond phi-max)" if clipped and st.reached_max.get(m, False) else "")
+
+    exact = (degrees(st.phi_exact) if st.phi_exact is not None else
+             f"stable to {degrees(st.phi_max)}" + (" (phi-max)" if clipped else "")
+             if st.stable_to_phi_max else "not stable at phi = 0")
+    return (f"phi <= {crit('shapiro')} (Theorem 1), {crit('damping_weighted')} "
+            f"(damping-weighted); exact: {exact}; friction limit {degrees(st.phi_friction)}"
+            + (f" (beyond {max_option} = {degrees(st.phi_max)})" if clipped else ""))
 
 
 # ---------------------------------------------------------------------------------------------

@@ -20,7 +20,15 @@ from typing import Any
 from ..criteria import VERDICTS
 from ..exact import Comparison
 from ..sweep import SweepResult
-from .format import columns, degrees, fmt, gyroscopic, gyroscopic_note, point_text, set_text
+from .format import (
+    columns,
+    fmt,
+    gyroscopic,
+    gyroscopic_note,
+    point_text,
+    set_text,
+    wedge_limit_texts,
+)
 
 __all__ = ["WEDGE_ROWS", "comparison_table", "derive_lines", "text_lines"]
 
@@ -41,8 +49,8 @@ def text_lines(result: Any, **context: Any) -> list[str]:
     **context
         What the printer of that type needs besides the result: ``file``, ``name``,
         ``requested`` and ``chosen`` (Comparison), ``file``, ``study`` and ``csv_path``
-        (SweepResult), ``study`` (DesignResult), ``file`` (GraspAnalysis), ``w0`` and ``plot``
-        (WedgeStudy).
+        (SweepResult), ``study`` (DesignResult), ``file`` (GraspAnalysis), ``w0``, ``plot``
+        and ``max_option`` (WedgeStudy: how the end of the range was set, e.g. ``"--phi-max"``).
 
     Returns
     -------
@@ -278,7 +286,8 @@ def _grasp_lines(analysis: Any, *, file: str) -> list[str]:
     return out
 
 
-def _wedge_lines(study: Any, *, w0: dict, plot: str | None = None) -> list[str]:
+def _wedge_lines(study: Any, *, w0: dict, plot: str | None = None,
+                 max_option: str = "phi_max") -> list[str]:
     import numpy as np
 
     from ..grasp.contact import ALUMINIUM_6061, NATURAL_RUBBER
@@ -322,23 +331,12 @@ def _wedge_lines(study: Any, *, w0: dict, plot: str | None = None) -> list[str]:
     out += columns(rows)
     if len(idx) < m:
         out.append(f"({len(idx)} of {m} sampled angles shown; --json gives all)")
-    out += ["", "limits on the head angle phi:",
-            f"  Theorem 1 (shapiro)     phi <= {degrees(study.phi_shapiro)}"
-            + ("" if study.phi_shapiro is not None else " (phi = 0 not certified)"),
-            f"  damping-weighted bound  phi <= {degrees(study.phi_damping_weighted)}"
-            + ("" if study.phi_damping_weighted is not None else " (phi = 0 not certified)")]
-    if study.phi_exact is not None:
-        lo, hi = study.exact_bracket or (study.phi_exact, study.phi_exact)
-        exact = (f"phi <  {degrees(study.phi_exact)} (stability lost in "
-                 f"[{math.degrees(lo):.4f}, {math.degrees(hi):.4f}] deg)")
-    elif study.stable_to_friction_limit:
-        where = "the friction limit" if study.phi_max >= study.phi_friction * (1 - 1e-5) \
-            else f"{degrees(study.phi_max)} (geometric limit of the part)"
-        exact = f"stable up to {where}"
-    else:
-        exact = "not stable at phi = 0"
-    out += [f"  exact                   {exact}",
-            f"  friction limit          atan(mu) = {degrees(study.phi_friction)}"]
+    lim = wedge_limit_texts(study, max_option)
+    out += ["", f"limits on the head angle phi, examined on {lim['range']}:",
+            f"  Theorem 1 (shapiro)     {lim['shapiro']}",
+            f"  damping-weighted bound  {lim['damping_weighted']}",
+            f"  exact                   {lim['exact']}",
+            f"  friction limit          {lim['friction']}"]
     if plot:
         out += ["", f"plot written to {plot}"]
     return out

@@ -94,7 +94,7 @@ def _run_wedge(a: Any, w: Writer, o: dict[str, Any]) -> AnalysisResult:
         if top > hi:
             raise ModelError(f"phi_max_deg = {o['phi_max_deg']:g} is beyond the wedge's limit "
                              f"{math.degrees(hi):.4f} deg (friction limit atan(mu) or geometry)")
-    st = wedge_study(np.linspace(0.0, top, o["n"]), **o["wedge"])
+    st = wedge_study(np.linspace(0.0, top, o["n"]), phi_max=top, **o["wedge"])
     margins = wedge_margins(st)
     rows = [[math.degrees(float(st.phi[i])), *(float(v[i]) for v in (
         st.alpha, st.beta, st.gamma, st.gamma_d, st.ka_norm, st.abscissa)),
@@ -104,7 +104,7 @@ def _run_wedge(a: Any, w: Writer, o: dict[str, Any]) -> AnalysisResult:
     files = [w.csv(f"{a.name}.csv", _WEDGE_HEADER, rows)]
     charts = w.chart(f"{a.name}_margins", plot_wedge_margins(st).figure)
     files += list(charts)
-    summary = wedge_summary(p, st)
+    summary = wedge_summary(p, st, max_option="phi_max_deg")
     data: dict[str, Any] = {"wedge": st.to_dict()}
     result: dict[str, Any] = {"wedge": st}
     if o["preload"] is not None:
@@ -125,7 +125,7 @@ def _run_wedge(a: Any, w: Writer, o: dict[str, Any]) -> AnalysisResult:
         result["preload"] = pr
     return AnalysisResult(a.name, a.type, a.title or "wedge grasp: limits of the head angle",
                           tuple(summary), tuple(files), (charts[0],), data, result=result,
-                          headline=wedge_headline(st))
+                          headline=wedge_headline(st, max_option="phi_max_deg"))
 
 
 def preload_rows(pr: Any) -> list[list[Any]]:
