@@ -73,6 +73,9 @@ def test_derive_cli_prints_closed_ends(capsys: pytest.CaptureFixture[str]) -> No
     out = capsys.readouterr().out
     assert "  admissible s: [0, 0.321446)   [exact: Interval.Ropen(0, " in out
     assert "  exactly stable s: [0, 1.47158)   [exact: Interval.Ropen(0, sqrt(26203)/110)]" in out
+    # Theorem 1's endpoint is algebraic (issue 18: it was a 50-digit Float labelled exact)
+    assert "  admissible s: [0, 0.180084)   [exact: Interval.Ropen(0, CRootOf(" in out
+    assert "0.18008404556875522" not in out
 
 
 def test_derivation_latex_goes_through_the_display_hook() -> None:

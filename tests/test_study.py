@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import argparse
-import math
 import csv
 import json
+import math
 import re
 import subprocess
 import sys
@@ -155,6 +155,21 @@ def test_two_dof_study_limits_and_derivation(example_runs) -> None:
     with open(outdir / "circulatory.csv", encoding="utf-8", newline="") as fh:
         rows = list(csv.DictReader(fh))
     assert len(rows) == 201 and float(rows[-1]["s"]) == 4.0
+
+
+def test_closed_form_sets_exact_only_when_exact(example_runs) -> None:
+    """Issue 18: Theorem 1's endpoint was a 50-digit Float in a row marked exact=true."""
+    _, outdir, _ = example_runs["study_two_dof.toml"]
+    with open(outdir / "closed_forms_sets.csv", encoding="utf-8", newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    assert {(r["method"], r["set"]) for r in rows} == {
+        (m, k) for m in ("shapiro", "damping_weighted") for k in ("admissible", "exact")}
+    for row in rows:
+        assert row["exact"] == "true", row
+        assert not re.search(r"\d\.\d{12,}", row["sympy"]), row  # no long Float endpoint
+    shapiro = next(r for r in rows if (r["method"], r["set"]) == ("shapiro", "admissible"))
+    assert "CRootOf(" in shapiro["sympy"]
+    assert float(shapiro["hi"]) == pytest.approx(0.18008404556875522, rel=1e-15)
 
 
 def test_gyroscopic_study(example_runs) -> None:

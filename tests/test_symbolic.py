@@ -219,6 +219,41 @@ def test_solve_inequalities_exact_and_fallback():
     assert lo == 0.0 and hi == pytest.approx(math.pi / 2, abs=1e-12)
 
 
+def test_theorem1_endpoint_is_algebraic_not_a_float():
+    """Issue 18: Theorem 1's endpoint (coefficients in QQ(sqrt(33))) was a 50-digit Float
+    labelled exact; it is the exact root of the norm polynomial (a CRootOf)."""
+    d = derive(two_dof_family(), "shapiro", domain=(0, 4))
+    adm = d.admissible
+    assert adm.exact and adm.method == "algebraic roots" and adm.tolerance == 0.0
+    (iv,) = [adm.set] if isinstance(adm.set, sp.Interval) else adm.set.args
+    assert iv.start == 0 and not iv.left_open and iv.right_open
+    end = iv.end
+    assert isinstance(end, sp.CRootOf) and not end.atoms(sp.Float)
+    # it is a root of the criterion's condition (which has sqrt(33) in its coefficients)
+    for cond in d.conditions:
+        num = sp.fraction(sp.together(cond))[0]
+        if sp.Poly(num, s).degree() == 4:
+            assert abs(sp.N(num.subs(s, end), 60)) < 1e-45
+    assert float(end) == pytest.approx(0.18008404556875522, rel=1e-15)
+
+
+def test_algebraic_coefficients_conjugate_roots_are_not_cut_points():
+    x = sp.Symbol("x", real=True)
+    # x + sqrt(2) > 0: the norm x^2 - 2 also has the root +sqrt(2), which must not split the set
+    res = solve_inequalities([x + sp.sqrt(2)], x, sp.Interval(-3, 3))
+    assert res.exact and res.method == "algebraic roots"
+    assert res.set == sp.Interval.Lopen(-sp.sqrt(2), 3)
+    assert res.contains(math.sqrt(2))
+
+
+def test_non_algebraic_coefficients_are_numeric():
+    x = sp.Symbol("x", real=True)
+    res = solve_inequalities([x - sp.pi], x, sp.Interval(0, 4))
+    assert not res.exact and res.method == "numeric roots (50 digits)" and res.tolerance > 0
+    (lo, hi), = res.intervals()
+    assert lo == pytest.approx(math.pi, abs=1e-15) and hi == 4.0
+
+
 def _balanced(tex: str) -> bool:
     depth = 0
     for i, ch in enumerate(tex):

@@ -7,10 +7,16 @@ their product (exact algebraic numbers, ``sympy.Poly.real_roots`` — isolated, 
 cut the line into open intervals on which every ``f_i`` has constant sign; one rational test point
 per interval decides it exactly. The roots themselves are excluded (some ``f_i`` vanishes or is
 undefined there). Polynomials whose coefficients are algebraic constants (e.g. ``beta**2`` of a
-constant pencil) are handled the same way with their real roots isolated numerically to 50 digits
-and each sign decided by 50-digit evaluation. Anything else (trigonometric parametrizations) uses a
-grid scan with bracketing and Brent refinement and is reported as ``exact = False`` with its
-tolerance.
+constant pencil, with ``sqrt(33)``) are handled the same way with exact endpoints too: each
+polynomial over the algebraic field ``QQ<theta>`` is multiplied by its conjugates
+(``sympy.Poly.norm``), a polynomial with rational coefficients whose real roots (``CRootOf``)
+include every real root of the original; the roots of the conjugates only are dropped (the
+original polynomial evaluates to a clearly nonzero number there, at 50 digits), and each sign at a
+rational test point (where no numerator or denominator vanishes) is decided by 50-digit
+evaluation. Coefficients that are not algebraic (``pi``, floats) have their roots isolated
+numerically to 50 digits: that set is reported ``exact = False`` with its tolerance. Anything else
+(trigonometric parametrizations) uses a grid scan with bracketing and Brent refinement, also
+``exact = False`` with its tolerance.
 """
 
 from __future__ import annotations
@@ -41,13 +47,17 @@ class ParameterSet:
     ----------
     parameter : sympy.Symbol
     set : sympy.Set
-        Union of open intervals (exact endpoints: rationals or algebraic ``CRootOf``), intersected
-        with ``domain``; for non-polynomial conditions endpoints are Floats.
+        Union of open intervals (exact endpoints: rationals or algebraic numbers such as
+        ``sqrt(26203)/110`` or ``CRootOf``), intersected with ``domain``; Float endpoints when
+        the set is numeric (``exact = False``).
     domain : sympy.Interval
     exact : bool
-        True when the endpoints are exact algebraic numbers (or certified to 50 digits).
+        True only when every endpoint is an exact rational or algebraic number; False for
+        numeric endpoints (Floats, with ``tolerance``).
     method : str
-        ``"exact roots"``, ``"algebraic roots (50 digits)"`` or ``"grid + Brent"``.
+        ``"exact roots"`` (rational coefficients), ``"algebraic roots"`` (algebraic
+        coefficients, exact ``CRootOf`` endpoints), ``"numeric roots (50 digits)"``
+        (non-algebraic coefficients) or ``"grid + Brent"`` (non-polynomial conditions).
     tolerance : float
         Absolute tolerance of the endpoints (0 when exact).
     """
@@ -169,14 +179,19 @@ def solve_inequalities(conditions: Sequence[sp.Expr], x: sp.Symbol,
     except _NotPolynomial:
         return _grid_solve(conds, x, domain, n_grid, xtol)
     rational = all(p.domain.is_QQ or p.domain.is_ZZ for pair in polys for p in pair)
+    exact, tolerance = True, 0.0
     if rational:
         roots = _rational_roots(polys)
         method = "exact roots"
     else:
-        roots = _algebraic_roots(polys, x)
-        method = "algebraic roots (50 digits)"
+        algebraic = _algebraic_roots(polys, x)
+        if algebraic is not None:
+            roots, method = algebraic, "algebraic roots"
+        else:
+            roots, method = _numeric_roots(polys), "numeric roots (50 digits)"
+            exact, tolerance = False, _NUMERIC_TOL
     result = _sign_analysis(conds, x, roots, domain)
-    return ParameterSet(x, result, domain, True, method, 0.0, tuple(conds))
+    return ParameterSet(x, result, domain, exact, method, tolerance, tuple(conds))
 
 
 def _rational_roots(polys: list[tuple[sp.Poly, sp.Poly]]) -> list[sp.Expr]:
@@ -191,7 +206,60 @@ def _rational_roots(polys: list[tuple[sp.Poly, sp.Poly]]) -> list[sp.Expr]:
     return sorted(set(sqf.real_roots()), key=lambda r: sp.N(r, _DPS))
 
 
-def _algebraic_roots(polys: list[tuple[sp.Poly, sp.Poly]], x: sp.Symbol) -> list[sp.Expr]:
+#: Tolerance reported for the endpoints of numeric roots (isolated to 50 digits).
+_NUMERIC_TOL = 1e-25
+#: Digits of a root of a norm polynomial when testing whether the original polynomial vanishes
+#: there, and the relative size (to ``max |coeff| max(1, |r|)^deg``) above which it does not: at
+#: a true root the value is about ``deg 10^-30`` of that scale, far below.
+_ROOT_DPS = 30
+_ZERO_REL = 1e-12
+
+
+def _algebraic_roots(polys: list[tuple[sp.Poly, sp.Poly]], x: sp.Symbol
+                     ) -> list[sp.Expr] | None:
+    """Exact real roots (``CRootOf`` or radicals) of polynomials with algebraic coefficients.
+
+    Each polynomial over ``QQ<theta>`` is multiplied by its conjugates (:meth:`sympy.Poly.norm`):
+    the product has rational coefficients and every root of the original among its roots. A
+    real root of the product is kept unless the original polynomial is clearly nonzero there (a
+    root of a conjugate only: above ``_ZERO_REL`` of its scale, evaluated at 30 digits); an
+    extra cut point kept by doubt only splits an interval (the point itself is then excluded:
+    the set errs small). ``None`` when a coefficient is not
+    algebraic (``pi``, a Float).
+    """
+    roots: list[sp.Expr] = []
+    for pair in polys:
+        for p in pair:
+            if p.degree() <= 0:
+                continue
+            try:
+                pe = sp.Poly(p.as_expr(), x, extension=True)
+            except (sp.PolynomialError, NotImplementedError, sp.CoercionFailed):
+                return None
+            if pe.domain.is_QQ or pe.domain.is_ZZ:
+                rational = pe
+            elif pe.domain.is_AlgebraicField:
+                rational = pe.norm()
+            else:
+                return None
+            with mpmath.workdps(_ROOT_DPS + 10):
+                coeffs = [mpmath.mpf(str(sp.N(c, _ROOT_DPS + 10))) for c in pe.all_coeffs()]
+                coef = max(abs(c) for c in coeffs)
+                for r in rational.real_roots():
+                    t = mpmath.mpf(str(sp.N(r, _ROOT_DPS)))
+                    scale = coef * max(mpmath.mpf(1), abs(t)) ** pe.degree()
+                    if abs(mpmath.polyval(coeffs, t)) > _ZERO_REL * scale:
+                        continue  # a root of a conjugate: the original does not vanish there
+                    roots.append(r)
+    unique: list[tuple[sp.Expr, sp.Float]] = []  # a root of two polynomials is one cut point
+    for r, v in sorted(((r, sp.N(r, _DPS)) for r in roots), key=lambda rv: rv[1]):
+        if not unique or (r != unique[-1][0] and abs(v - unique[-1][1]) > 1e-40):
+            unique.append((r, v))
+    return [r for r, _ in unique]
+
+
+def _numeric_roots(polys: list[tuple[sp.Poly, sp.Poly]]) -> list[sp.Expr]:
+    """Real roots of polynomials with non-algebraic coefficients, to 50 digits (Floats)."""
     roots: list[sp.Float] = []
     with mpmath.workdps(_DPS):
         for pair in polys:
