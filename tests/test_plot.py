@@ -171,7 +171,7 @@ def test_plot_margin_from_arrays(sweep1):
         k = int(np.argmin(sweep1.certified[m]))
         assert v[k - 1] <= x <= v[k] and sweep1.certified[m][k - 1]
         assert any(lab.startswith(("Theorem 1 stops", "damping-weighted stops"))
-                   and f"{x:.4g}" in lab for lab in labels)
+                   and f"~ {x:.4g} (grid)" in lab for lab in labels)
     (x_exact,) = vlines(ax, "boundary-exact")
     stable = sweep1.abscissa < 0
     assert x_exact == pytest.approx(first_change(v, stable, -sweep1.abscissa), rel=1e-12)
@@ -180,8 +180,29 @@ def test_plot_margin_from_arrays(sweep1):
     assert abs(x_exact - 1.4715764302551817) < h
     assert abs(vlines(ax, "boundary-shapiro")[0] - 0.1800840453244746) < h
     assert abs(vlines(ax, "boundary-damping_weighted")[0] - 0.32144576665014035) < h
-    assert f"exact: loses stability at t = {x_exact:.4g}" in labels
+    assert f"exact: loses stability at t ~ {x_exact:.4g} (grid)" in labels
     assert BUG_LABEL not in labels
+
+
+def test_plot_sweep_margin_labels_the_refined_boundary(sweep1):
+    """Issue 18: the legend said 'loses stability at s = 1.471' (a grid interpolation) beside the
+    report's refined 1.4715764; with the StabilityBoundary it gives the refined values."""
+    from asymdesign import stability_boundary
+
+    (v,) = sweep1.axes
+    b = stability_boundary(two_dof, float(v[0]), float(v[-1]), n_grid=v.size, xtol=1e-10,
+                           proof=False)
+    ax = plot_sweep_margin(sweep1, boundary=b, unit="N/m")
+    labels = legend_labels(ax)
+    assert f"exact: loses stability at t = {b.exact.t:.8g}" in labels
+    assert f"{b.exact.t:.8g}" == "1.4715764"
+    (x_exact,) = vlines(ax, "boundary-exact")
+    assert x_exact == b.exact.t
+    for m, text in (("shapiro", "Theorem 1"), ("damping_weighted", "damping-weighted")):
+        (x,) = vlines(ax, f"boundary-{m}")
+        assert x == b.criteria[m].t
+        assert f"{text} stops certifying at t = {b.criteria[m].t:.8g}" in labels
+    assert not any("(grid)" in lab for lab in labels)
 
 
 def test_plot_margin_ratio_quantity_and_default_verdicts(sweep1):

@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..errors import ModelError
+from ..files import format_number
 from .common import (
     BUG_LABEL,
     BUG_STYLE,
@@ -104,6 +105,7 @@ def plot_margin(
     ax: Any = None,
     title: str | None = None,
     proved: Any = None,
+    boundary: Any = None,
 ) -> Axes:
     """Certificate margins against one parameter, with the criterion and exact boundaries and
     the range proved by Lyapunov certificates.
@@ -134,6 +136,12 @@ def plot_margin(
         :func:`asymdesign.proofs.certify_interval`), shaded as a band with ``gid``
         ``"proved-range"``, labelled ``"Lyapunov proof: ..."``; nothing when ``None`` or when
         nothing was proved.
+    boundary : StabilityBoundary, optional
+        The refined limits on the same range (:func:`asymdesign.stability_boundary`): a grid
+        change whose cell holds a refined limit (a criterion's largest certified value, the
+        exact crossing) is drawn and labelled at that value, with 8 significant digits as in the
+        study report. Without it (or for other changes) the position is the zero of the linear
+        interpolant on the grid, labelled ``~ x (grid)``.
 
     Returns
     -------
@@ -182,13 +190,15 @@ def plot_margin(
                label="margin = 0 (certification threshold)" if margin
                else "ratio = 1 (certification threshold)")
 
+    refined = _refined_limits(boundary)
     for m, ratio in r.items():
         label, colour = criterion_style(m)
         crossings = boundary_positions(v, c[m], 1.0 - ratio, ~np.isnan(ratio))
         for i, (pos, direction) in enumerate(crossings):
             verb = "stops certifying" if direction == "lost" else "starts certifying"
+            pos, text = _place(v, pos, refined.get(m) if direction == "lost" else None)
             ax.axvline(pos, color=colour, ls="--", lw=1.3, gid=f"boundary-{m}",
-                       label=f"{label} {verb} at {parameter} = {pos:.4g}" if i == 0 else None)
+                       label=f"{label} {verb} at {parameter} {text}" if i == 0 else None)
         if not crossings:
             state = ("certifies on the whole range" if np.all(c[m])
                      else "certifies nowhere" if not np.any(c[m]) else "no boundary found")
@@ -198,8 +208,10 @@ def plot_margin(
         crossings = boundary_positions(v, sa < 0.0, -sa, valid)
         for i, (pos, direction) in enumerate(crossings):
             verb = "loses" if direction == "lost" else "gains"
+            ex = refined.get("exact")
+            pos, text = _place(v, pos, ex[0] if ex is not None and ex[1] == direction else None)
             ax.axvline(pos, color=EXACT_COLOUR, ls="-", lw=1.6, gid="boundary-exact",
-                       label=f"exact: {verb} stability at {parameter} = {pos:.4g}"
+                       label=f"exact: {verb} stability at {parameter} {text}"
                        if i == 0 else None)
         if not crossings and np.any(valid):
             state = "stable" if np.all(sa[valid] < 0) else "unstable"
@@ -224,6 +236,30 @@ def plot_margin(
     return ax
 
 
+def _refined_limits(boundary: Any) -> dict[str, Any]:
+    """``method -> t`` of the refined criterion limits and ``"exact" -> (t, "lost"|"gained")``
+    of a ``StabilityBoundary`` (duck typed); empty for ``None``."""
+    if boundary is None:
+        return {}
+    out: dict[str, Any] = {m: lim.t for m, lim in boundary.criteria.items()
+                           if lim.t is not None and not lim.reached_hi}
+    ex = boundary.exact
+    if ex.found and ex.t is not None:
+        out["exact"] = (ex.t, "lost" if ex.direction == "loses stability" else "gained")
+    return out
+
+
+def _place(v: np.ndarray, pos: float, refined: float | None) -> tuple[float, str]:
+    """The position and legend text of a grid change at ``pos``: the refined value when it lies
+    in the grid cell of the change (``= 1.4715764``), else the interpolation (``~ 1.471
+    (grid)``)."""
+    if refined is not None and v.size > 1:
+        k = int(np.clip(np.searchsorted(v, pos, side="left"), 1, v.size - 1))
+        if v[k - 1] <= refined <= v[k]:
+            return float(refined), f"= {format_number(refined, 8)}"
+    return pos, f"~ {format_number(pos, 4)} (grid)"
+
+
 def plot_sweep_margin(
     sweep_result: Any,
     ax: Any = None,
@@ -233,6 +269,7 @@ def plot_sweep_margin(
     methods: Sequence[str] | None = None,
     title: str | None = None,
     proved: Any = None,
+    boundary: Any = None,
 ) -> Axes:
     """:func:`plot_margin` of a one-parameter sweep result.
 
@@ -252,6 +289,9 @@ def plot_sweep_margin(
     title : str, optional
     proved : IntervalProof, StabilityBoundary or (lo, hi), optional
         The range proved by Lyapunov certificates, shaded (:func:`plot_margin`).
+    boundary : StabilityBoundary, optional
+        The refined limits on the sweep's range: the boundary lines are placed and labelled at
+        them (:func:`plot_margin`), so the legend gives the numbers of the study report.
 
     Returns
     -------
@@ -264,7 +304,7 @@ def plot_sweep_margin(
                                list(ratios))
     return plot_margin(values, ratios, abscissa=sweep_field(sweep_result, "abscissa", None),
                        certified=certified, parameter=names[0], unit=unit, quantity=quantity,
-                       ax=ax, title=title, proved=proved)
+                       ax=ax, title=title, proved=proved, boundary=boundary)
 
 
 def plot_boundary(
@@ -310,12 +350,12 @@ def plot_boundary(
                     f"{float(grid[0]):.4g}")
             continue
         ax.axvline(lim.t, color=colour, ls="--", lw=1.3, gid=f"boundary-{m}",
-                   label=f"{label} certifies up to {parameter} = {lim.t:.6g}")
+                   label=f"{label} certifies up to {parameter} = {format_number(lim.t, 8)}")
     ex = boundary.exact
     if ex.found:
         verb = "loses" if ex.direction == "loses stability" else "gains"
         ax.axvline(ex.t, color=EXACT_COLOUR, lw=1.6, gid="boundary-exact",
-                   label=f"exact: {verb} stability at {parameter} = {ex.t:.8g}")
+                   label=f"exact: {verb} stability at {parameter} = {format_number(ex.t, 8)}")
     else:
         ax.plot([], [], " ", label=f"exact: {'stable' if ex.stable_at_lo else 'unstable'} on "
                 "the whole range")

@@ -97,7 +97,7 @@ def run_sweep(study: Any, a: Any, w: Writer, quiet: bool) -> AnalysisResult:
         proved = None if limits is None else limits.proved
         if charted:
             ax = chart(lambda: plot_sweep_margin(r, unit=p.unit, methods=charted,
-                                                 title=a.title, proved=proved))
+                                                 title=a.title, proved=proved, boundary=limits))
             charts.append(w.chart(f"{a.name}_margin", ax)[0])
             files += [charts[-1], charts[-1][:-4] + ".svg"]
         grid_b = {m: r.boundary(m) for m in [*methods, *(["exact"] if stable is not None
