@@ -454,12 +454,51 @@ def test_eigenvalue_loci_from_sequence_and_bad_inputs():
     def broken(t: float) -> System:
         return System(np.eye(2), -t * np.eye(2), np.eye(2))
 
-    with pytest.raises(ModelError, match=r"systems_or_callable\(0.5\) failed: Kd"):
+    with pytest.raises(ModelError, match=r"the family failed at s = 0.5: Kd"):
         plot_eigenvalue_loci(broken, values)
     with pytest.raises(ModelError, match="values must be a non-empty"):
         plot_eigenvalue_loci(two_dof, [])
     with pytest.raises(ModelError, match="method must be 'pencil' or 'whitened'"):
         plot_eigenvalue_loci(two_dof, values, method="qz")
+
+
+def test_eigenvalue_loci_of_every_family_type():
+    """Issue 18: a ParametricSystem raised a raw TypeError ('not iterable')."""
+    import sympy as sp
+
+    from asymdesign.design.family import AffineFamily
+    from asymdesign.examples import TWO_DOF_KD, TWO_DOF_KS, TWO_DOF_M
+    from asymdesign.symbolic import ParametricSystem
+
+    values = [0.0, 0.8, 1.6]
+    expected = np.concatenate([eigenvalues(two_dof(t)) for t in values])
+
+    def drawn(ax) -> np.ndarray:
+        (sc,) = [c for c in ax.collections if c.get_gid() == "eigenvalues"]
+        xy = np.asarray(sc.get_offsets())
+        return np.sort_complex(xy[:, 0] + 1j * xy[:, 1])
+
+    s = sp.Symbol("s", real=True)
+    R = sp.Rational
+    ps = ParametricSystem(TWO_DOF_M.tolist(), [[R(2, 5), R(1, 10)], [R(1, 10), R(3, 10)]],
+                          [[3, s - R(1, 2)], [-s - R(1, 2), 2]], [s])
+    fam = AffineFamily(TWO_DOF_M, TWO_DOF_KD, TWO_DOF_KS, [np.array([[0.0, 1.0], [-1.0, 0.0]])],
+                       names=["t"])
+    for family, name in ((ps, "s"), (fam, "t"), (two_dof, "s")):
+        ax = plot_eigenvalue_loci(family, values)
+        np.testing.assert_allclose(drawn(ax), np.sort_complex(expected), rtol=1e-9, atol=1e-12)
+        assert ax.collections[0].colorbar.ax.get_ylabel() == name
+    k = sp.Symbol("k", real=True)
+    two = ParametricSystem(TWO_DOF_M.tolist(), [[1, 0], [0, 1]], [[3 + k, s], [-s, 2]], [s, k])
+    with pytest.raises(ModelError, match=r"2 parameters \(s, k\).*fix the others.*'k'"):
+        plot_eigenvalue_loci(two, values)
+    fam2 = AffineFamily(TWO_DOF_M, TWO_DOF_KD, TWO_DOF_KS, [np.eye(2), np.eye(2)])
+    with pytest.raises(ModelError, match=r"2 parameters \(x0, x1\)"):
+        plot_eigenvalue_loci(fam2, values)
+    with pytest.raises(ModelError, match=r"must be a callable t -> System.*got a int"):
+        plot_eigenvalue_loci(3, values)
+    with pytest.raises(ModelError, match="got a System"):
+        plot_eigenvalue_loci(two_dof(0.5), values)
 
 
 # ---------------------------------------------------------------------------------------------

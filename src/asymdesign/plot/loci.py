@@ -29,11 +29,35 @@ __all__ = [
 # ---------------------------------------------------------------------------------------------
 # eigenvalue loci
 # ---------------------------------------------------------------------------------------------
+def _one_parameter(family: Any) -> tuple[Callable[[float], System], str] | None:
+    """``(t -> System, parameter name)`` of a one-parameter ``ParametricSystem`` or
+    ``AffineFamily`` (duck typed); ``None`` for anything else; ``ModelError`` for several
+    parameters (naming them)."""
+    at = getattr(family, "at", None)
+    if not callable(at):
+        return None
+    kind = type(family).__name__
+    params = getattr(family, "params", None)  # ParametricSystem: SymPy symbols
+    names = ([str(getattr(q, "name", q)) for q in params] if params is not None
+             else list(getattr(family, "names", ())) if hasattr(family, "dim") else None)
+    if names is None:
+        return None
+    if len(names) != 1:
+        if not names:
+            raise ModelError(f"plot_eigenvalue_loci: the {kind} has no parameter to vary")
+        how = ("family.subs({" + ", ".join(f"{n!r}: value" for n in names[1:]) + "})"
+               if params is not None else "a family of one variable")
+        raise ModelError(f"plot_eigenvalue_loci: the {kind} has {len(names)} parameters "
+                         f"({', '.join(names)}); the loci vary one: fix the others first "
+                         f"(e.g. {how})")
+    return (lambda t: at([t])), names[0]
+
+
 def plot_eigenvalue_loci(
-    systems_or_callable: Callable[[float], System] | Sequence[System],
+    systems_or_callable: Any,
     values: Any,
     *,
-    parameter: str = "s",
+    parameter: str | None = None,
     unit: str | None = None,
     eigenvalue_unit: str | None = "1/s",
     method: str = "pencil",
@@ -45,12 +69,16 @@ def plot_eigenvalue_loci(
 
     Parameters
     ----------
-    systems_or_callable : callable or sequence of System
-        ``t -> System`` evaluated at each value, or one System per value.
+    systems_or_callable : callable, ParametricSystem, AffineFamily or sequence of System
+        The family: ``t -> System`` evaluated at each value, a one-parameter
+        :class:`~asymdesign.symbolic.ParametricSystem` or
+        :class:`~asymdesign.design.family.AffineFamily` of one variable (evaluated through
+        ``at``), or one System per value.
     values : array_like, shape (N,)
         Parameter values (finite; any order).
     parameter, unit : str
-        Colour bar label ``parameter [unit]``.
+        Colour bar label ``parameter [unit]``; ``parameter`` defaults to the family's parameter
+        name (a ParametricSystem, an AffineFamily), else ``"s"``.
     eigenvalue_unit : str or None
         Unit of the eigenvalues (reciprocal time), for the axis labels.
     method : {"pencil", "whitened"}
@@ -73,21 +101,38 @@ def plot_eigenvalue_loci(
     ------
     ModelError
         For a sequence whose length differs from ``values``, an item that is not a System, a
-        family that fails at some value (the message names the value), or an unknown
-        ``method``.
+        family that fails at some value (the message names the value), a ParametricSystem or
+        AffineFamily with several parameters (the message names them: fix all but one), an
+        object that is none of these, or an unknown ``method``.
     """
     if method not in ("pencil", "whitened"):
         raise ModelError(f"method must be 'pencil' or 'whitened' (got {method!r})")
     v = finite_vector("values", values)
-    if callable(systems_or_callable):
+    family = _one_parameter(systems_or_callable)
+    if family is not None:
+        make, name = family
+        parameter = name if parameter is None else parameter
+    elif callable(systems_or_callable):
+        make = systems_or_callable
+    else:
+        make = None
+    parameter = "s" if parameter is None else parameter
+    if make is not None:
         systems = []
         for t in v:
             try:
-                s = systems_or_callable(float(t))
-            except ModelError as exc:
-                raise ModelError(f"systems_or_callable({float(t):g}) failed: {exc}") from None
+                s = make(float(t))
+            except (ModelError, TypeError, ValueError) as exc:
+                raise ModelError(f"the family failed at {parameter} = {float(t):g}: "
+                                 f"{exc}") from None
             systems.append(s)
     else:
+        if isinstance(systems_or_callable, System | str) or \
+                not isinstance(systems_or_callable, Sequence | np.ndarray):
+            raise ModelError(
+                "plot_eigenvalue_loci: systems_or_callable must be a callable t -> System, a "
+                "one-parameter ParametricSystem or AffineFamily, or a sequence of Systems (got "
+                f"a {type(systems_or_callable).__name__})")
         systems = list(systems_or_callable)
         if len(systems) != v.size:
             raise ModelError(f"systems_or_callable has {len(systems)} systems but values has "
