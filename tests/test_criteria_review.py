@@ -46,6 +46,7 @@ import asymdesign as ad
 from asymdesign import batch, criteria, examples
 from asymdesign.criteria import Invariants as NewInvariants
 from asymdesign.criteria import best_of, certificate_from_invariants, decide, shapiro
+from asymdesign.files import format_beside
 from asymdesign.rational import characteristic_polynomial_exact, hurwitz_exact
 
 RTOL = 1e-9
@@ -209,15 +210,16 @@ def _certificate(inv: Invariants, method: str, rtol: float) -> Certificate:
     certified = bool(hi * (1.0 + rtol + RATIO_ROUNDING) < 1.0)
     refuted = bool(lo * (1.0 - rtol) > 1.0)
     inconclusive = not certified and not refuted
+    shown = format_beside(ratio, 1.0)
     if certified:
-        reason = f"{name} holds: ratio {ratio:.6g} < 1 (band {band:.2g})"
+        reason = f"{name} holds: ratio {shown} < 1 (band {band:.2g})"
     elif refuted:
-        reason = f"{name} fails: ratio {ratio:.6g} > 1; stability is not decided by this criterion"
+        reason = f"{name} fails: ratio {shown} > 1; stability is not decided by this criterion"
     elif not math.isfinite(hi):
         reason = ("no finite rounding bound (alpha or beta zero within rounding, or figures out of "
-                  "float range): inconclusive")
+                  "float range)")
     else:
-        reason = f"ratio {ratio:.6g} is within the rounding band {band:.2g} of 1: inconclusive"
+        reason = f"ratio {shown} is within the rounding band {band:.2g} of 1"
     scale = math.inf if ratio == 0.0 else 1.0 / ratio
     return Certificate(method, **figures, margin=margin, ratio=ratio, certified=certified,
                        applicable=True, inconclusive=inconclusive, admissible_scale=scale,

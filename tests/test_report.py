@@ -57,6 +57,45 @@ def test_set_text_brackets() -> None:
     assert set_text(pset, 6) == set_text(pset.set, 6)
 
 
+def test_format_beside_and_bracket() -> None:
+    """Issue 18: "ratio 1 < 1" and brackets printed with both ends alike."""
+    from asymdesign.files import format_beside, format_bracket
+
+    assert format_beside(0.999999999997, 1.0) == "1 - 3e-12"
+    assert format_beside(1.000000000004, 1.0) == "1 + 4e-12"
+    assert format_beside(0.9999999, 1.0) == "0.9999999"
+    assert format_beside(0.5, 1.0) == "0.5" and format_beside(1.0, 1.0) == "1"
+    assert format_beside(-1.00002e-9, -1e-9) == "-1.00002e-09"
+    assert format_bracket(0.1800840454, 0.1800840455) == "[0.1800840454, 0.1800840455]"
+    assert format_bracket(2.0342620968, 2.0342620972) == "[2.0342620968, 2.0342620972]"
+    assert format_bracket(1.46, 1.48) == "[1.46, 1.48]"
+
+
+def test_criterion_reasons_read_true_near_one() -> None:
+    """A certified ratio just below 1 is not printed as "ratio 1 < 1"; an inconclusive reason
+    does not repeat the verdict."""
+    import re
+
+    from asymdesign import certify
+    from asymdesign.examples import two_dof
+
+    t = 0.32144576665014035  # the damping-weighted limit of two_dof
+    for s in (t * (1 - 1e-7), t * (1 - 2e-10), t, t * (1 + 2e-10)):
+        c = certify(two_dof(s), "damping_weighted")
+        m = re.search(r"ratio (\S+(?: [-+] \S+)?) (<|>|is within)", c.reason)
+        assert m, c.reason
+        shown = m.group(1)
+        value = (1 - float(shown[4:]) if shown.startswith("1 - ") else
+                 1 + float(shown[4:]) if shown.startswith("1 + ") else float(shown))
+        if m.group(2) == "<":
+            assert c.certified and value < 1, c.reason
+        if m.group(2) == ">":
+            assert value > 1, c.reason
+        assert not c.reason.endswith(": inconclusive"), c.reason
+    assert any(certify(two_dof(s), "damping_weighted").inconclusive
+               for s in (t, t * (1 + 2e-10), t * (1 - 2e-10)))
+
+
 def test_tables() -> None:
     assert columns([["a", "bb"], ["ccc", "d"]]) == ["a    bb", "ccc   d"]
     assert md_table(["x", "y"], [[0.5, "a|b"]]) == ["| x | y |", "|---|---|", "| 0.5 | a\\|b |"]

@@ -273,6 +273,27 @@ def test_rotor_study_jeffcott(tmp_path) -> None:
     report = (tmp_path / "out" / "report.md").read_text(encoding="utf-8")
     assert "threshold speed in [12.5" in report or "threshold speed in [12.49999" in report
     assert "proved stable for q in [0," in report
+    # issue 18: each fact once (no "at node 0, ...: Q0 in [...] N/m at node 0")
+    line = next(ln for ln in report.splitlines() if "cross-coupling threshold" in ln)
+    assert line.count("at node 0") == 1, line
+    line = next(ln for ln in report.splitlines() if "threshold speed in [" in ln)
+    assert line.count("11 grid speeds") <= 1 and line.count("[0, 20]") <= 1, line
+
+
+def test_rotor_study_stable_range_said_once(tmp_path) -> None:
+    from asymdesign.study import load_study_file, run_study
+
+    f = tmp_path / "rotor.toml"
+    f.write_text('[[analysis]]\ntype = "rotor"\nname = "slow"\n'
+                 'jeffcott = { m = 2, k = 50, c_ext = 0.3, c_int = 0.2 }\n'
+                 'speeds = { min = 0, max = 5, num = 6 }\n', encoding="utf-8")
+    run_study(load_study_file(f), tmp_path / "out", quiet=True)
+    report = (tmp_path / "out" / "report.md").read_text(encoding="utf-8")
+    line = next(ln for ln in report.splitlines() if "threshold speed" in ln)
+    # was "threshold speed on [0, 5] rad/s: stable at every one of the 6 grid speeds of [0, 5]
+    # rad/s (rtol 1e-06, 6 grid speeds)"
+    assert line.count("[0, 5]") == 1 and line.count("6 grid speeds") == 1, line
+    assert "none" in line
 
 
 @pytest.mark.parametrize(("extra", "match"), [

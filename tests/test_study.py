@@ -100,7 +100,9 @@ def check_outputs(outdir: Path) -> dict[str, Any]:
     assert sorted(embedded) == sorted(pngs)
     for a in results["analyses"]:
         assert a["summary"], a["name"]
-        assert f"(`{a['name']}`, {a['type']})" in report
+        # the section names the analysis and its type (once when the name is the type)
+        assert (f"(`{a['name']}`)" if a["name"] == a["type"] else
+                f"(`{a['name']}`, {a['type']})") in report
     return results
 
 
@@ -147,7 +149,14 @@ def test_two_dof_study_limits_and_derivation(example_runs) -> None:
     assert "derivation.tex" in results["outputs"]
     report = (outdir / "report.md").read_text(encoding="utf-8")
     assert "loses stability at s = 1.4715764 N/m" in report
-    assert "bracket [" in report and "xtol 1e-10" in report
+    assert "xtol 1e-10" in report
+    # issue 18: each thing said once, each bracket named for what it is
+    assert "- 201 points, s in [0, 4] N/m; 0 invalid" in report
+    assert "(201 points)" not in report
+    assert "(bisection bracket [0.1800840454, 0.1800840455], xtol 1e-10)" in report
+    assert "(Brent in the grid bracket [1.46, 1.48], xtol 1e-10)" in report
+    assert "loci.png" in results["outputs"] and "loci_loci.png" not in results["outputs"]
+    assert "(`loci`, loci)" not in report
     points = by_name["points"]["result"]["points"]
     assert [p["at"] for p in points] == [{"s": 0.25}, {"s": 1.0}]
     assert points[0]["comparison"]["criteria"]["damping_weighted"]["certified"] is True
@@ -203,7 +212,7 @@ def test_two_param_study_chart_and_design(example_runs) -> None:
     by_name = {a["name"]: a for a in results["analyses"]}
     chart = by_name["chart"]
     assert chart["result"]["shape"] == [81, 61]
-    assert "chart_chart.png" in chart["outputs"]
+    assert "chart.png" in chart["outputs"]  # an analysis named chart: no chart_chart.png
     assert chart["result"]["certified_but_unstable"] == {"shapiro": 0, "damping_weighted": 0}
     design = by_name["min_damping"]["result"]
     assert design["fixed"] == {"s": 1.6}
@@ -246,7 +255,7 @@ def test_run_study_result_quiet_and_html(tmp_path: Path, capsys) -> None:
     check_outputs(tmp_path / "out")
     res2 = run_study(load_study_file(study), tmp_path / "out2", progress=False)
     out, _ = capsys.readouterr()
-    assert "[1/2] sweep sweep:" in out and "wrote" in out
+    assert "[1/2] sweep:" in out  # name = type: said once and "wrote" in out
     assert res2.outputs == res.outputs
 
 

@@ -19,6 +19,7 @@ import numpy as np
 from ..deprecation import renamed_keyword
 from ..display import render
 from ..errors import ModelError
+from ..files.values import format_beside
 from ..system import System
 from .invariants import InputUncertainty, Invariants, invariants
 from .registry import (
@@ -184,15 +185,16 @@ def certificate_from_invariants(inv: Invariants, method: str | Criterion,
                 np.float64(inv.gamma_d), np.float64(inv.delta), np.float64(ratio)))
     certified, refuted = bool(v["certified"]), bool(v["refuted"])
     name = criterion.condition
+    shown = format_beside(ratio, 1.0)  # "1 - 3e-12 < 1", never "1 < 1"
     if certified:
-        reason = f"{name} holds: ratio {ratio:.6g} < 1 (band {band:.2g})"
+        reason = f"{name} holds: ratio {shown} < 1 (band {band:.2g})"
     elif refuted:
-        reason = f"{name} fails: ratio {ratio:.6g} > 1; stability is not decided by this criterion"
+        reason = f"{name} fails: ratio {shown} > 1; stability is not decided by this criterion"
     elif not math.isfinite(hi):
         reason = ("no finite rounding bound (alpha or beta zero within rounding, or figures out of "
-                  "float range): inconclusive")
-    else:
-        reason = f"ratio {ratio:.6g} is within the rounding band {band:.2g} of 1: inconclusive"
+                  "float range)")
+    else:  # the verdict says "inconclusive"; the reason says why
+        reason = f"ratio {shown} is within the rounding band {band:.2g} of 1"
     return Certificate(method, **figures, margin=float(v["margin"]), ratio=ratio,
                        certified=certified, applicable=True,
                        inconclusive=bool(v["inconclusive"]),

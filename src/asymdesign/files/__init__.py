@@ -68,7 +68,18 @@ from .sections import (
     parse_sweep_section,
 )
 from .systems import FORMATS, SystemFile, load_system, read_system_file, save_system
-from .values import boolean, format_number, integer, name_list, number, numbers, real, string
+from .values import (
+    boolean,
+    format_beside,
+    format_bracket,
+    format_number,
+    integer,
+    name_list,
+    number,
+    numbers,
+    real,
+    string,
+)
 
 __all__ = [
     "DERIVE_KEYS",
@@ -90,6 +101,8 @@ __all__ = [
     "boolean",
     "check_keys",
     "dumps_json",
+    "format_beside",
+    "format_bracket",
     "format_number",
     "integer",
     "key_line",

@@ -23,6 +23,8 @@ from .locate import Located, line_error, type_name
 
 __all__ = [
     "boolean",
+    "format_beside",
+    "format_bracket",
     "format_number",
     "integer",
     "name_list",
@@ -43,6 +45,39 @@ def format_number(x: Any, digits: int = 6) -> str:
     if math.isinf(x):
         return "inf" if x > 0 else "-inf"
     return f"{x:.{digits}g}"
+
+
+def format_beside(x: Any, ref: float, digits: int = 6) -> str:
+    """``x`` written so that a comparison with ``ref`` reads true: ``format_number(x, digits)``
+    unless that equals ``ref``'s text while ``x != ref``; then more digits (up to 10), else
+    ``ref - d`` / ``ref + d`` (``1 - 3e-12``).
+
+    Examples: ``format_beside(0.999999999997, 1)`` is ``"1 - 3e-12"`` (not ``"1"``), so a reason
+    says "ratio 1 - 3e-12 < 1"; ``format_beside(-1.00002e-9, -1e-9)`` is ``"-1.00002e-09"``.
+    """
+    if x is None:
+        return "-"
+    x, ref = float(x), float(ref)
+    text = format_number(x, digits)
+    if x == ref or not (math.isfinite(x) and math.isfinite(ref)) or \
+            text != format_number(ref, digits):
+        return text
+    for d in range(digits + 1, 11):
+        text = format_number(x, d)
+        if text != format_number(ref, d):
+            return text
+    diff = x - ref
+    return f"{format_number(ref, digits)} {'-' if diff < 0 else '+'} {abs(diff):.2g}"
+
+
+def format_bracket(lo: Any, hi: Any, digits: int = 10) -> str:
+    """``[lo, hi]`` with at least ``digits`` significant digits, more (up to 17) when the two
+    ends would otherwise print alike (a narrow bisection bracket)."""
+    d = digits
+    if lo is not None and hi is not None and float(lo) != float(hi):
+        while d < 17 and format_number(lo, d) == format_number(hi, d):
+            d += 1
+    return f"[{format_number(lo, d)}, {format_number(hi, d)}]"
 
 
 def real(loc: Located, value: Any, where: str, key: str,

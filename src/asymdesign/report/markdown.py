@@ -13,6 +13,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+from ..files import format_beside, format_bracket
 from .format import (
     degrees,
     fmt,
@@ -142,8 +143,10 @@ def certify_headline(labels: Sequence[str], comparisons: Sequence[Any]) -> str:
 # ---------------------------------------------------------------------------------------------
 def sweep_range_summary(r: Any, params: Sequence[Any], fixed: str) -> str:
     """The first summary line of a sweep: points, ranges, fixed parameters, invalid points."""
+    each = len(params) > 1  # one parameter: its count is the total, said once
     ranges = " x ".join(f"{p.name} in [{fmt(p.min)}, {fmt(p.max)}]"
-                        + (f" {p.unit}" if p.unit else "") + f" ({p.num} points)" for p in params)
+                        + (f" {p.unit}" if p.unit else "")
+                        + (f" ({p.num} points)" if each else "") for p in params)
     return (f"{r.size} points, {ranges}" + (f"; fixed {fixed}" if fixed else "")
             + f"; {r.n_invalid} invalid")
 
@@ -166,16 +169,16 @@ def sweep_limits_summary(p: Any, r: Any, methods: Sequence[str], grid_b: Mapping
             elif lim.reached_hi:
                 line += f"; certified on the whole range up to {p.name} = {fmt(lim.t)}{u}"
             else:
-                line += (f"; largest certified {p.name} = {fmt(lim.t, 8)}{u} (bisection, bracket "
-                         f"[{fmt(lim.bracket[0], 10)}, {fmt(lim.bracket[1], 10)}], xtol "
-                         f"{limits.exact.xtol:g})")
+                line += (f"; largest certified {p.name} = {fmt(lim.t, 8)}{u} (bisection bracket "
+                         f"{format_bracket(*lim.bracket)}, xtol {limits.exact.xtol:g})")
         line += f"; verdict flips on the grid between {p.name} = {flips}"
         out.append(line)
     if limits is not None:
         ex = limits.exact
         if ex.found:
-            out.append(f"exact: {ex.direction} at {p.name} = {fmt(ex.t, 8)}{u} (Brent, bracket "
-                       f"[{fmt(ex.bracket[0])}, {fmt(ex.bracket[1])}], xtol {ex.xtol:g})")
+            out.append(f"exact: {ex.direction} at {p.name} = {fmt(ex.t, 8)}{u} (Brent in the "
+                       f"grid bracket [{fmt(ex.bracket[0])}, {fmt(ex.bracket[1])}], xtol "
+                       f"{ex.xtol:g})")
             fr = [f"{method_label(m)} {percent(limits.fraction(m))}" for m in methods
                   if m in limits.criteria and limits.fraction(m) is not None]
             if fr:
@@ -276,13 +279,15 @@ def sweep_headline(params: Sequence[Any], r: Any, methods: Sequence[str],
     if "limits" in data:
         p = params[0]
         lim = data["limits"]
-        parts = [f"{method_label(m)} {p.name} <= {fmt(lim['criteria'][m]['t'])}"
+        # 8 digits, as the summary: a proved range just below the exact boundary must not print
+        # as the same number ("proved s <= 1.47158, exact boundary s = 1.47158")
+        parts = [f"{method_label(m)} {p.name} <= {fmt(lim['criteria'][m]['t'], 8)}"
                  for m in methods if m in lim["criteria"]]
         pr = lim.get("proved")
         if pr is not None and pr["proved_upto"] is not None:
-            parts.append(f"proved {p.name} <= {fmt(pr['proved_upto'])}")
+            parts.append(f"proved {p.name} <= {fmt(pr['proved_upto'], 8)}")
         ex = lim["exact"]
-        parts.append(f"exact boundary {p.name} = {fmt(ex['t'])}" if ex["found"] else
+        parts.append(f"exact boundary {p.name} = {fmt(ex['t'], 8)}" if ex["found"] else
                      "exact: no boundary in the range")
         return f"{head}; " + ", ".join(parts)
     counts = ", ".join(f"{method_label(m)} {int(np.count_nonzero(r.certified[m]))}"
@@ -352,8 +357,8 @@ def design_summary(problem: str, method: str, r: Any, names: Sequence[str]) -> l
         ex = r.exact
         out.append(f"exact optimum {point_text(names, ex.x)}, objective {fmt(ex.objective, 8)} "
                    f"({ex.method}, {ex.status}, spectral abscissa "
-                   f"{fmt(ex.spectral_abscissa)} <= -{ex.eps:g}"
-                   + (f", bracket [{fmt(ex.bracket[0], 10)}, {fmt(ex.bracket[1], 10)}]"
+                   f"{format_beside(ex.spectral_abscissa, -ex.eps)} <= -{ex.eps:g}"
+                   + (f", Brent bracket {format_bracket(*ex.bracket)}"
                       if ex.bracket is not None else "") + ")")
         if r.exact_ratio is not None:
             out.append(f"criterion / exact objective: {r.exact_ratio:.4f}")
@@ -378,7 +383,10 @@ def grasp_summary(name: str, g: Any, c: Any) -> list[str]:
            f"{fmt(g.max_utilization, 4)}; exact spectral abscissa "
            f"{fmt(c.spectral_abscissa)} -> {_stable(c.stable)}"]
     for m, cert in c.certificates.items():
-        out.append(f"  {method_label(m)}: {cert.verdict}, ratio {fmt(cert.ratio)}")
+        if cert.proof is not None:  # a proof has a margin, not a ratio (certify_point_summary)
+            out.append(f"  {method_label(m)}: {cert.verdict}, margin {fmt(cert.margin)}")
+        else:
+            out.append(f"  {method_label(m)}: {cert.verdict}, ratio {fmt(cert.ratio)}")
     return out
 
 
@@ -392,15 +400,15 @@ def preload_summary(pr: Any) -> list[str]:
         elif lim.reached_hi:
             out.append(f"  {label}: up to the end of the range t = {fmt(lim.t)}")
         else:
-            out.append(f"  {label}: t <= {fmt(lim.t, 8)} (bracket [{fmt(lim.bracket[0], 10)}, "
-                       f"{fmt(lim.bracket[1], 10)}]; beyond: {lim.failure})")
+            out.append(f"  {label}: t <= {fmt(lim.t, 8)} (bisection bracket "
+                       f"{format_bracket(*lim.bracket)}; beyond: {lim.failure})")
     ex = pr.exact
     if pr.exact_limit is not None and ex.bracket is None:
         out.append(f"  exact: stable up to the end of the range t = {fmt(pr.exact_limit)} "
                    f"(spectral abscissa <= -{ex.eps:g} on the grid)")
     elif pr.exact_limit is not None:
-        out.append(f"  exact: t <= {fmt(pr.exact_limit, 8)} ({ex.method}, bracket "
-                   f"[{fmt(ex.bracket[0], 10)}, {fmt(ex.bracket[1], 10)}]"
+        out.append(f"  exact: t <= {fmt(pr.exact_limit, 8)} ({ex.method}, Brent bracket "
+                   f"{format_bracket(*ex.bracket)}"
                    + (f"; beyond: {pr.exact_failure}" if pr.exact_failure else "") + ")")
     else:
         out.append(f"  exact: {ex.status} ({pr.exact_failure or ex.message})")
@@ -445,8 +453,7 @@ def wedge_headline(st: Any, max_option: str = "phi_max_deg") -> str:
         return text + (" (beyond phi-max)" if clipped and st.reached_max.get(m, False) else "")
 
     exact = (degrees(st.phi_exact) if st.phi_exact is not None else
-             f"stable to {degrees(st.phi_max)}" + (" (phi-max)" if clipped else "")
-             if st.stable_to_phi_max else "not stable at phi = 0")
+             wedge_limit_texts(st, max_option)["exact"])
     return (f"phi <= {crit('shapiro')} (Theorem 1), {crit('damping_weighted')} "
             f"(damping-weighted); exact: {exact}; friction limit {degrees(st.phi_friction)}"
             + (f" (beyond {max_option} = {degrees(st.phi_max)})" if clipped else ""))
@@ -480,9 +487,11 @@ def loci_headline(p: Any, values: Any, flips: Any) -> str:
 # progress output and report.md
 # ---------------------------------------------------------------------------------------------
 def progress_line(k: int, total: int, res: Any) -> str:
-    """``[k+1/total] type name: headline (elapsed s)``, printed after each analysis."""
+    """``[k+1/total] type name: headline (elapsed s)``, printed after each analysis (the name
+    alone when it is the type)."""
     first = res.headline or (res.summary[0] if res.summary else "done")
-    return f"[{k + 1}/{total}] {res.type} {res.name}: {first} ({res.elapsed:.1f} s)"
+    what = res.name if res.name == res.type else f"{res.type} {res.name}"
+    return f"[{k + 1}/{total}] {what}: {first} ({res.elapsed:.1f} s)"
 
 
 def written_line(result: Any, report: Any) -> str:
@@ -535,13 +544,15 @@ def study_report(study: Any, result: Any) -> str:
         lines.append(f"- [{f}]({f}): {_DESCRIBE.get(Path(f).suffix, 'file')}")
     lines.append("")
     for k, a in enumerate(result.analyses, start=1):
-        lines += [f"## {k}. {a.title} (`{a.name}`, {a.type})", ""]
+        kind = "" if a.name == a.type else f", {a.type}"
+        lines += [f"## {k}. {a.title} (`{a.name}`{kind})", ""]
         lines += [f"  - {s.strip()}" if s.startswith("  ") else f"- {s}" for s in a.summary]
         lines.append("")
         if a.details:
             lines += [*a.details, ""]
         for png in a.charts:
-            lines += [f"![{a.name}: {Path(png).stem}]({png})", ""]
+            alt = a.name if Path(png).stem == a.name else f"{a.name}: {Path(png).stem}"
+            lines += [f"![{alt}]({png})", ""]
         links = " · ".join(f"[{f}]({f})" for f in a.outputs)
         lines += [f"Files: {links}", ""]
     return "\n".join(lines).rstrip() + "\n"

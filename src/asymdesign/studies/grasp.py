@@ -20,7 +20,7 @@ from ..report.markdown import (
 from .common import preload
 from .registry import register
 from .result import AnalysisResult
-from .writer import Writer
+from .writer import Writer, chart_stem
 
 __all__ = ["preload_rows", "run_grasp"]
 
@@ -102,7 +102,7 @@ def _run_wedge(a: Any, w: Writer, o: dict[str, Any]) -> AnalysisResult:
         bool(st.certified["shapiro"][i]), bool(st.certified["damping_weighted"][i])]
         for i in range(len(st.phi))]
     files = [w.csv(f"{a.name}.csv", _WEDGE_HEADER, rows)]
-    charts = w.chart(f"{a.name}_margins", plot_wedge_margins(st).figure)
+    charts = w.chart(chart_stem(a.name, "margins"), plot_wedge_margins(st).figure)
     files += list(charts)
     summary = wedge_summary(p, st, max_option="phi_max_deg")
     data: dict[str, Any] = {"wedge": st.to_dict()}

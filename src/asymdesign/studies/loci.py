@@ -9,7 +9,7 @@ from ..report.markdown import loci_headline, loci_summary, point_label
 from .common import chart
 from .registry import register, substituted
 from .result import AnalysisResult
-from .writer import Writer
+from .writer import Writer, chart_stem
 
 __all__ = ["run_loci"]
 
@@ -36,7 +36,7 @@ def run_loci(study: Any, a: Any, w: Writer, quiet: bool) -> AnalysisResult:
     systems = [psys.at({p.name: float(t)}) for t in values]
     ax = chart(lambda: plot_eigenvalue_loci(systems, values, parameter=p.name, unit=p.unit,
                                             title=a.title))
-    charts = w.chart(f"{a.name}_loci", ax)
+    charts = w.chart(chart_stem(a.name, "loci"), ax)
     rows, absc = [], []
     for t, s in zip(values, systems, strict=True):
         lam = eigenvalues(s)

@@ -10,7 +10,7 @@ from ..files.analyses import AnalysisContext, parse_rotor_analysis
 from .common import chart
 from .registry import register
 from .result import AnalysisResult
-from .writer import Writer
+from .writer import Writer, chart_stem
 
 __all__ = ["rotor_model", "run_rotor"]
 
@@ -39,6 +39,16 @@ def _g(x: float | None, unit: str = "") -> str:
     return "none" if x is None else f"{x:.10g}{unit}"
 
 
+def _threshold_line(th: Any, lo: float, hi: float) -> str:
+    """The threshold speed in one sentence (range, grid and tolerance said once)."""
+    grid = f"{th.n_grid} grid speeds on [{lo:g}, {hi:g}] rad/s, rtol {th.rtol:g}"
+    if th.found:  # the reason reads "threshold speed in [a, b] rad/s; the ... mode ..."
+        return f"{th.reason} ({grid})"
+    if th.stable_at_lo:  # the reason names the range and the grid
+        return f"threshold speed: none, {th.reason} (rtol {th.rtol:g})"
+    return f"threshold speed on [{lo:g}, {hi:g}] rad/s: {th.reason}"
+
+
 @register("rotor", options=rotor_options)
 def run_rotor(study: Any, a: Any, w: Writer, quiet: bool) -> AnalysisResult:
     """Threshold speed, stability map chart, modes at ``speed``, ``Q0`` at ``node``."""
@@ -59,7 +69,7 @@ def run_rotor(study: Any, a: Any, w: Writer, quiet: bool) -> AnalysisResult:
     th = threshold_speed(model, lo, hi, n_grid=num, rtol=o["rtol"])
     smap = stability_map(model, np.linspace(lo, hi, num), n_modes=o["modes"], threshold=th)
     ax = chart(lambda: plot_stability_map(smap, title=a.title))
-    charts = w.chart(f"{a.name}_map", ax.figure)
+    charts = w.chart(chart_stem(a.name, "map"), ax.figure)
     rows = [[float(s), k + 1, smap.frequencies[i, k], smap.log_dec[i, k],
              smap.whirl[i][k] if k < len(smap.whirl[i]) else ""]
             for i, s in enumerate(smap.speeds) for k in range(smap.log_dec.shape[1])]
@@ -67,8 +77,7 @@ def run_rotor(study: Any, a: Any, w: Writer, quiet: bool) -> AnalysisResult:
                                          "whirl"], rows), *charts]
     summary = [f"model: {model.name} ({model.source}), {model.n} dofs, nodes "
                f"{model.nodes[0]}..{model.nodes[-1]}",
-               f"threshold speed on [{lo:g}, {hi:g}] rad/s: {th.reason} (rtol {th.rtol:g}, "
-               f"{th.n_grid} grid speeds)"]
+               _threshold_line(th, lo, hi)]
     data: dict[str, Any] = {"model": model.to_dict(), "threshold_speed": th.to_dict(),
                             "stability_map": smap.to_dict(), "csv": files[0]}
     result: dict[str, Any] = {"model": model, "threshold_speed": th, "stability_map": smap}
@@ -101,7 +110,8 @@ def run_rotor(study: Any, a: Any, w: Writer, quiet: bool) -> AnalysisResult:
         cc = cross_coupling_threshold(model, o["speed"], o["node"], q_max=o["q_max"],
                                       n_grid=o["n_grid"], rtol=o["rtol"], proof=o["proof"],
                                       proof_time_budget=o["proof_time_budget"])
-        line = f"cross-coupling threshold at node {cc.node}, {cc.speed:g} rad/s: {cc.reason}"
+        where = ("" if f"at node {cc.node}" in cc.reason else f" at node {cc.node},")
+        line = f"cross-coupling threshold{where} at {cc.speed:g} rad/s: {cc.reason}"
         if cc.proved is not None:
             frac = cc.proved_fraction
             line += (f"; proved stable for q in [0, {_g(cc.proved_upto)}] N/m"

@@ -24,7 +24,7 @@ from ..report.markdown import (
 from .common import chart
 from .registry import register, substituted
 from .result import AnalysisResult
-from .writer import Writer
+from .writer import Writer, chart_stem
 
 __all__ = ["limit_rows", "run_sweep"]
 
@@ -98,7 +98,7 @@ def run_sweep(study: Any, a: Any, w: Writer, quiet: bool) -> AnalysisResult:
         if charted:
             ax = chart(lambda: plot_sweep_margin(r, unit=p.unit, methods=charted,
                                                  title=a.title, proved=proved, boundary=limits))
-            charts.append(w.chart(f"{a.name}_margin", ax)[0])
+            charts.append(w.chart(chart_stem(a.name, "margin"), ax)[0])
             files += [charts[-1], charts[-1][:-4] + ".svg"]
         grid_b = {m: r.boundary(m) for m in [*methods, *(["exact"] if stable is not None
                                                          else [])]}
@@ -112,12 +112,12 @@ def run_sweep(study: Any, a: Any, w: Writer, quiet: bool) -> AnalysisResult:
         if charted and stable is not None:
             fig = chart(lambda: plot_sweep_stability_chart(r, units=(px.unit, py.unit),
                                                            methods=charted, title=a.title))
-            charts.append(w.chart(f"{a.name}_chart", fig)[0])
+            charts.append(w.chart(chart_stem(a.name, "chart"), fig)[0])
             files += [charts[-1], charts[-1][:-4] + ".svg"]
         elif charted:
             fig = chart(lambda: plot_hierarchy(r, methods=charted, units=(px.unit, py.unit),
                                                title=a.title))
-            charts.append(w.chart(f"{a.name}_hierarchy", fig)[0])
+            charts.append(w.chart(chart_stem(a.name, "hierarchy"), fig)[0])
             files += [charts[-1], charts[-1][:-4] + ".svg"]
         lines, along = sweep_two_parameter_summary(px, py, r, methods, stable)
         summary += lines

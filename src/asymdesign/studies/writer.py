@@ -7,7 +7,14 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-__all__ = ["Writer", "csv_cell"]
+__all__ = ["Writer", "chart_stem", "csv_cell"]
+
+
+def chart_stem(name: str, kind: str) -> str:
+    """The file stem of an analysis' chart: ``<name>_<kind>``, or ``name`` itself when it
+    already ends with the kind (an analysis ``loci`` of type loci writes ``loci.png``, not
+    ``loci_loci.png``)."""
+    return name if name == kind or name.endswith(f"_{kind}") else f"{name}_{kind}"
 
 
 class Writer:
