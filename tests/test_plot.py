@@ -171,7 +171,7 @@ def test_plot_margin_from_arrays(sweep1):
         k = int(np.argmin(sweep1.certified[m]))
         assert v[k - 1] <= x <= v[k] and sweep1.certified[m][k - 1]
         assert any(lab.startswith(("Theorem 1 stops", "damping-weighted stops"))
-                   and f"{x:.4g}" in lab for lab in labels)
+                   and f"~ {x:.4g} (grid)" in lab for lab in labels)
     (x_exact,) = vlines(ax, "boundary-exact")
     stable = sweep1.abscissa < 0
     assert x_exact == pytest.approx(first_change(v, stable, -sweep1.abscissa), rel=1e-12)
@@ -180,8 +180,29 @@ def test_plot_margin_from_arrays(sweep1):
     assert abs(x_exact - 1.4715764302551817) < h
     assert abs(vlines(ax, "boundary-shapiro")[0] - 0.1800840453244746) < h
     assert abs(vlines(ax, "boundary-damping_weighted")[0] - 0.32144576665014035) < h
-    assert f"exact: loses stability at t = {x_exact:.4g}" in labels
+    assert f"exact: loses stability at t ~ {x_exact:.4g} (grid)" in labels
     assert BUG_LABEL not in labels
+
+
+def test_plot_sweep_margin_labels_the_refined_boundary(sweep1):
+    """Issue 18: the legend said 'loses stability at s = 1.471' (a grid interpolation) beside the
+    report's refined 1.4715764; with the StabilityBoundary it gives the refined values."""
+    from asymdesign import stability_boundary
+
+    (v,) = sweep1.axes
+    b = stability_boundary(two_dof, float(v[0]), float(v[-1]), n_grid=v.size, xtol=1e-10,
+                           proof=False)
+    ax = plot_sweep_margin(sweep1, boundary=b, unit="N/m")
+    labels = legend_labels(ax)
+    assert f"exact: loses stability at t = {b.exact.t:.8g}" in labels
+    assert f"{b.exact.t:.8g}" == "1.4715764"
+    (x_exact,) = vlines(ax, "boundary-exact")
+    assert x_exact == b.exact.t
+    for m, text in (("shapiro", "Theorem 1"), ("damping_weighted", "damping-weighted")):
+        (x,) = vlines(ax, f"boundary-{m}")
+        assert x == b.criteria[m].t
+        assert f"{text} stops certifying at t = {b.criteria[m].t:.8g}" in labels
+    assert not any("(grid)" in lab for lab in labels)
 
 
 def test_plot_margin_ratio_quantity_and_default_verdicts(sweep1):
@@ -433,12 +454,51 @@ def test_eigenvalue_loci_from_sequence_and_bad_inputs():
     def broken(t: float) -> System:
         return System(np.eye(2), -t * np.eye(2), np.eye(2))
 
-    with pytest.raises(ModelError, match=r"systems_or_callable\(0.5\) failed: Kd"):
+    with pytest.raises(ModelError, match=r"the family failed at s = 0.5: Kd"):
         plot_eigenvalue_loci(broken, values)
     with pytest.raises(ModelError, match="values must be a non-empty"):
         plot_eigenvalue_loci(two_dof, [])
     with pytest.raises(ModelError, match="method must be 'pencil' or 'whitened'"):
         plot_eigenvalue_loci(two_dof, values, method="qz")
+
+
+def test_eigenvalue_loci_of_every_family_type():
+    """Issue 18: a ParametricSystem raised a raw TypeError ('not iterable')."""
+    import sympy as sp
+
+    from asymdesign.design.family import AffineFamily
+    from asymdesign.examples import TWO_DOF_KD, TWO_DOF_KS, TWO_DOF_M
+    from asymdesign.symbolic import ParametricSystem
+
+    values = [0.0, 0.8, 1.6]
+    expected = np.concatenate([eigenvalues(two_dof(t)) for t in values])
+
+    def drawn(ax) -> np.ndarray:
+        (sc,) = [c for c in ax.collections if c.get_gid() == "eigenvalues"]
+        xy = np.asarray(sc.get_offsets())
+        return np.sort_complex(xy[:, 0] + 1j * xy[:, 1])
+
+    s = sp.Symbol("s", real=True)
+    R = sp.Rational
+    ps = ParametricSystem(TWO_DOF_M.tolist(), [[R(2, 5), R(1, 10)], [R(1, 10), R(3, 10)]],
+                          [[3, s - R(1, 2)], [-s - R(1, 2), 2]], [s])
+    fam = AffineFamily(TWO_DOF_M, TWO_DOF_KD, TWO_DOF_KS, [np.array([[0.0, 1.0], [-1.0, 0.0]])],
+                       names=["t"])
+    for family, name in ((ps, "s"), (fam, "t"), (two_dof, "s")):
+        ax = plot_eigenvalue_loci(family, values)
+        np.testing.assert_allclose(drawn(ax), np.sort_complex(expected), rtol=1e-9, atol=1e-12)
+        assert ax.collections[0].colorbar.ax.get_ylabel() == name
+    k = sp.Symbol("k", real=True)
+    two = ParametricSystem(TWO_DOF_M.tolist(), [[1, 0], [0, 1]], [[3 + k, s], [-s, 2]], [s, k])
+    with pytest.raises(ModelError, match=r"2 parameters \(s, k\).*fix the others.*'k'"):
+        plot_eigenvalue_loci(two, values)
+    fam2 = AffineFamily(TWO_DOF_M, TWO_DOF_KD, TWO_DOF_KS, [np.eye(2), np.eye(2)])
+    with pytest.raises(ModelError, match=r"2 parameters \(x0, x1\)"):
+        plot_eigenvalue_loci(fam2, values)
+    with pytest.raises(ModelError, match=r"must be a callable t -> System.*got a int"):
+        plot_eigenvalue_loci(3, values)
+    with pytest.raises(ModelError, match="got a System"):
+        plot_eigenvalue_loci(two_dof(0.5), values)
 
 
 # ---------------------------------------------------------------------------------------------

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import csv
 import json
+import math
 import re
 import subprocess
 import sys
@@ -99,7 +100,9 @@ def check_outputs(outdir: Path) -> dict[str, Any]:
     assert sorted(embedded) == sorted(pngs)
     for a in results["analyses"]:
         assert a["summary"], a["name"]
-        assert f"(`{a['name']}`, {a['type']})" in report
+        # the section names the analysis and its type (once when the name is the type)
+        assert (f"(`{a['name']}`)" if a["name"] == a["type"] else
+                f"(`{a['name']}`, {a['type']})") in report
     return results
 
 
@@ -146,7 +149,14 @@ def test_two_dof_study_limits_and_derivation(example_runs) -> None:
     assert "derivation.tex" in results["outputs"]
     report = (outdir / "report.md").read_text(encoding="utf-8")
     assert "loses stability at s = 1.4715764 N/m" in report
-    assert "bracket [" in report and "xtol 1e-10" in report
+    assert "xtol 1e-10" in report
+    # issue 18: each thing said once, each bracket named for what it is
+    assert "- 201 points, s in [0, 4] N/m; 0 invalid" in report
+    assert "(201 points)" not in report
+    assert "(bisection bracket [0.1800840454, 0.1800840455], xtol 1e-10)" in report
+    assert "(Brent in the grid bracket [1.46, 1.48], xtol 1e-10)" in report
+    assert "loci.png" in results["outputs"] and "loci_loci.png" not in results["outputs"]
+    assert "(`loci`, loci)" not in report
     points = by_name["points"]["result"]["points"]
     assert [p["at"] for p in points] == [{"s": 0.25}, {"s": 1.0}]
     assert points[0]["comparison"]["criteria"]["damping_weighted"]["certified"] is True
@@ -154,6 +164,21 @@ def test_two_dof_study_limits_and_derivation(example_runs) -> None:
     with open(outdir / "circulatory.csv", encoding="utf-8", newline="") as fh:
         rows = list(csv.DictReader(fh))
     assert len(rows) == 201 and float(rows[-1]["s"]) == 4.0
+
+
+def test_closed_form_sets_exact_only_when_exact(example_runs) -> None:
+    """Issue 18: Theorem 1's endpoint was a 50-digit Float in a row marked exact=true."""
+    _, outdir, _ = example_runs["study_two_dof.toml"]
+    with open(outdir / "closed_forms_sets.csv", encoding="utf-8", newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    assert {(r["method"], r["set"]) for r in rows} == {
+        (m, k) for m in ("shapiro", "damping_weighted") for k in ("admissible", "exact")}
+    for row in rows:
+        assert row["exact"] == "true", row
+        assert not re.search(r"\d\.\d{12,}", row["sympy"]), row  # no long Float endpoint
+    shapiro = next(r for r in rows if (r["method"], r["set"]) == ("shapiro", "admissible"))
+    assert "CRootOf(" in shapiro["sympy"]
+    assert float(shapiro["hi"]) == pytest.approx(0.18008404556875522, rel=1e-15)
 
 
 def test_gyroscopic_study(example_runs) -> None:
@@ -187,7 +212,7 @@ def test_two_param_study_chart_and_design(example_runs) -> None:
     by_name = {a["name"]: a for a in results["analyses"]}
     chart = by_name["chart"]
     assert chart["result"]["shape"] == [81, 61]
-    assert "chart_chart.png" in chart["outputs"]
+    assert "chart.png" in chart["outputs"]  # an analysis named chart: no chart_chart.png
     assert chart["result"]["certified_but_unstable"] == {"shapiro": 0, "damping_weighted": 0}
     design = by_name["min_damping"]["result"]
     assert design["fixed"] == {"s": 1.6}
@@ -202,7 +227,8 @@ def test_grasp_study(example_runs) -> None:
     results = json.loads((outdir / "results.json").read_text(encoding="utf-8"))
     wedge = results["analyses"][0]["result"]
     w = wedge["wedge"]
-    assert 0 < w["phi_shapiro"] < w["phi_damping_weighted"] <= w["phi_friction"]
+    assert 0 < w["phi_shapiro_rad"] < w["phi_damping_weighted_rad"] <= w["phi_friction_rad"]
+    assert w["phi_shapiro_deg"] == pytest.approx(math.degrees(w["phi_shapiro_rad"]))
     pre = wedge["preload"]
     assert pre["kind"] == "force" and pre["phi_deg"] == 25
     assert pre["criteria"]["shapiro"]["t"] < pre["criteria"]["damping_weighted"]["t"]
@@ -229,7 +255,7 @@ def test_run_study_result_quiet_and_html(tmp_path: Path, capsys) -> None:
     check_outputs(tmp_path / "out")
     res2 = run_study(load_study_file(study), tmp_path / "out2", progress=False)
     out, _ = capsys.readouterr()
-    assert "[1/2] sweep sweep:" in out and "wrote" in out
+    assert "[1/2] sweep:" in out  # name = type: said once and "wrote" in out
     assert res2.outputs == res.outputs
 
 
