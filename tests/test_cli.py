@@ -12,7 +12,8 @@ import pytest
 
 import asymdesign
 import asymdesign.cli as cli
-from asymdesign.cli import commands, main
+from asymdesign import exact, files
+from asymdesign.cli import main
 from asymdesign.io import save_system
 from asymdesign.system import System
 from helpers.cli import assert_one_line_error, run, strict_json, subprocess_env
@@ -50,7 +51,7 @@ def test_os_error_from_loading_exits_2(
     def fail(path: Any) -> System:
         raise PermissionError(13, "Permission denied", str(path))
 
-    monkeypatch.setattr(commands, "load_system", fail)
+    monkeypatch.setattr(files, "load_system", fail)  # the handler imports it when run
     code, out, err = run(capsys, "certify", TWO_DOF)
     assert code == 2 and out == ""
     assert_one_line_error(err, "Permission denied")
@@ -62,7 +63,7 @@ def test_multiline_messages_are_joined(
     def fail(path: Any) -> System:
         raise asymdesign.ModelError("first line\nsecond line")
 
-    monkeypatch.setattr(commands, "load_system", fail)
+    monkeypatch.setattr(files, "load_system", fail)  # the handler imports it when run
     code, _, err = run(capsys, "certify", TWO_DOF)
     assert code == 2
     assert err == "asymdesign: error: first line second line\n"
@@ -72,7 +73,7 @@ def test_unexpected_exceptions_propagate(monkeypatch: pytest.MonkeyPatch) -> Non
     def boom(*args: Any, **kwargs: Any) -> None:
         raise RuntimeError("a bug")
 
-    monkeypatch.setattr(commands, "compare", boom)
+    monkeypatch.setattr(exact, "compare", boom)
     with pytest.raises(RuntimeError, match="a bug"):
         main(["certify", str(TWO_DOF)])
 

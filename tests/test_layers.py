@@ -31,7 +31,7 @@ from pathlib import Path
 #: top. A module missing from the table is a violation too.
 LAYERS: tuple[tuple[str, ...], ...] = (
     ("errors", "scaling", "rigorous", "doubledouble", "scan", "display", "version",
-     "deprecation"),
+     "deprecation", "deferred"),
     ("system", "sparse", "spectrum", "files", "io"),
     ("criteria",),
     ("exact", "batch", "stacked", "rational", "proofs"),
@@ -41,7 +41,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("report", "html"),
     ("studies",),
     # the command, the package and the facades that keep old import paths working
-    ("cli", "__init__", "__main__", "study", "symbolic.latex"),
+    ("cli", "__init__", "_api", "__main__", "study", "symbolic.latex"),
 )
 
 PACKAGE = "asymdesign"

@@ -5,38 +5,54 @@ semidefinite and ``Kp`` asymmetric (symmetric part ``Ks``, skew part ``Ka``). Wi
 ``alpha = lambda_min(Ks, M)``, ``beta = lambda_min(Kd, M)`` and ``gamma`` the norm of the
 mass-whitened ``Ka``, the system is asymptotically stable whenever ``gamma < beta * sqrt(alpha)``;
 the damping-weighted bound ``rho(Kd^{-1} Ka) < sqrt(alpha)`` is never weaker.
+
+Importing the package is cheap (``asymdesign --version`` must not pay for NumPy, SciPy, SymPy,
+cvxpy or CasADi): the names of :data:`__all__` are imported on first use (``asymdesign.certify``
+or ``from asymdesign import certify``), all at once. The registrations that lower layers read
+(the proof methods of :mod:`asymdesign.proofs`, the printers of :mod:`asymdesign.report`) are
+deferred to their first reader (:mod:`asymdesign.deferred`). A submodule is an attribute of the
+package once it is imported (``import asymdesign.criteria``), as for any package.
 """
 
-from . import proofs as proofs  # registers the proof methods ("lyapunov", ...) with certify
-from . import report as report  # registers the printers of the lower layers' results
-from .batch import BatchCertificates, certify_batch
-from .criteria import (
-    METHODS,
-    Certificate,
-    DecayRate,
-    InputUncertainty,
-    Invariants,
-    certify,
-    decay_rate,
-    invariants,
-    min_damping_scale,
-)
-from .errors import ModelError
-from .exact import (
-    Comparison,
-    LyapunovResult,
-    StabilityBoundary,
-    compare,
-    eigenvalues,
-    is_stable,
-    lyapunov_check,
-    spectral_abscissa,
-    stability_boundary,
-)
-from .proofs import BoxProof, IntervalProof, certify_box, certify_interval
-from .sweep import SweepResult, sweep
-from .system import System
+from __future__ import annotations
+
+import sys
+from typing import TYPE_CHECKING, Any
+
+from . import deferred
 from .version import __version__
+
+if TYPE_CHECKING:  # what the first use of a public name binds (_load_public)
+    from ._api import (
+        METHODS,
+        BatchCertificates,
+        BoxProof,
+        Certificate,
+        Comparison,
+        DecayRate,
+        InputUncertainty,
+        IntervalProof,
+        Invariants,
+        LyapunovResult,
+        ModelError,
+        StabilityBoundary,
+        SweepResult,
+        System,
+        certify,
+        certify_batch,
+        certify_box,
+        certify_interval,
+        compare,
+        decay_rate,
+        eigenvalues,
+        invariants,
+        is_stable,
+        lyapunov_check,
+        min_damping_scale,
+        spectral_abscissa,
+        stability_boundary,
+        sweep,
+    )
 
 __all__ = [
     "METHODS",
@@ -69,3 +85,40 @@ __all__ = [
     "stability_boundary",
     "sweep",
 ]
+
+
+def _load_proofs() -> None:
+    """Register the proof methods (``"lyapunov"``, ``"enclosure"``) with ``certify``."""
+    from . import proofs  # noqa: F401
+
+
+def _load_printers() -> None:
+    """Register the printers of the lower layers' results (``_repr_html_``, ``to_latex``)."""
+    from . import report  # noqa: F401
+
+
+deferred.provide("proofs", _load_proofs)
+deferred.provide("printers", _load_printers)
+
+
+def _load_public() -> None:
+    """Bind every public name in the package namespace: the first use of any of them."""
+    from . import _api
+
+    globals().update({name: getattr(_api, name) for name in _api.__all__})
+
+
+def __getattr__(name: str) -> Any:
+    """The public names on first use; a submodule while it is being imported; else
+    ``AttributeError`` (so that ``from . import submodule`` imports it)."""
+    if name in __all__:
+        _load_public()
+        return globals()[name]
+    module = sys.modules.get(f"{__name__}.{name}")
+    if module is not None:
+        return module
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

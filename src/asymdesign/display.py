@@ -3,14 +3,17 @@
 A result class (say :class:`~asymdesign.symbolic.derive.Derivation`) offers ``to_latex()`` and
 ``_repr_latex_`` without importing its printer, which sits in a higher layer
 (:mod:`asymdesign.report`): it calls :func:`render` with the name of the printer, and
-:mod:`asymdesign.report` registers that printer by name when the package is imported (and
-``import asymdesign`` always runs before any of its modules).
+:mod:`asymdesign.report` registers that printer by name when it is imported. The package defers
+that import to the first :func:`render` of a printer not yet registered
+(:mod:`asymdesign.deferred`, name ``"printers"``), so ``import asymdesign`` stays cheap.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
 from typing import Any
+
+from .deferred import require
 
 __all__ = ["register", "render"]
 
@@ -38,6 +41,8 @@ def render(name: str, obj: Any, **kwargs: Any) -> Any:
     LookupError
         When no printer of that name is registered.
     """
+    if name not in _PRINTERS:
+        require("printers")
     try:
         printer = _PRINTERS[name]
     except KeyError:

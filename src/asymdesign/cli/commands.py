@@ -2,7 +2,8 @@
 
 Each handler takes the parsed arguments and returns the exit status; it calls the library to
 compute and :func:`asymdesign.report.text_lines` to print (no formatting here). Invalid input is
-reported through :func:`asymdesign.cli.common.error`.
+reported through :func:`asymdesign.cli.common.error`. Each handler imports what it needs, so
+that ``asymdesign --version`` and ``asymdesign --help`` import no numerical package.
 """
 
 from __future__ import annotations
@@ -11,15 +12,9 @@ import argparse
 import math
 import sys
 from collections.abc import Callable, Sequence
-from dataclasses import replace
-from pathlib import Path
 from typing import Any
 
-from ..criteria import certify as certify_system
 from ..errors import ModelError
-from ..exact import compare
-from ..files import dumps_json, load_system
-from ..report import text_lines
 from .common import EXIT_CERTIFIED, EXIT_NOT_CERTIFIED, WEDGE_N, error
 
 __all__ = ["COMMANDS", "certify", "demo", "derive", "design", "grasp", "study", "sweep"]
@@ -30,6 +25,8 @@ _WEDGE_ONLY = ("phi_max", "n", "mu", "plot")
 def _emit(args: argparse.Namespace, payload: Callable[[], Any], lines: Callable[[], list[str]]
           ) -> None:
     """Print ``payload()`` as one JSON object with ``--json``, else the text ``lines()``."""
+    from ..files import dumps_json
+
     if args.json:
         print(dumps_json(payload()), file=sys.stdout)
         return
@@ -39,6 +36,13 @@ def _emit(args: argparse.Namespace, payload: Callable[[], Any], lines: Callable[
 
 def certify(args: argparse.Namespace) -> int:
     """``asymdesign certify FILE``: 0 certified, 1 not (or inconclusive), 2 invalid input."""
+    from dataclasses import replace
+
+    from ..criteria import certify as certify_system
+    from ..exact import compare
+    from ..files import load_system
+    from ..report import text_lines
+
     try:
         system = load_system(args.file)
     except (ModelError, OSError, ValueError) as exc:
@@ -90,6 +94,7 @@ def derive(args: argparse.Namespace) -> int:
 def design(args: argparse.Namespace) -> int:
     """``asymdesign design STUDY``: 0 certified optimum, 1 none, 2 invalid input."""
     from ..design.study import load_design_study, run_design_study
+    from ..report import text_lines
 
     try:
         study = load_design_study(args.file)
@@ -109,6 +114,7 @@ def grasp(args: argparse.Namespace) -> int:
     if given:
         return error(f"{', '.join(given)}: only for 'asymdesign grasp wedge'")
     from ..grasp.study import load_grasp_study, run_grasp_study
+    from ..report import text_lines
 
     try:
         study = load_grasp_study(args.target)
@@ -143,6 +149,7 @@ def _grasp_wedge(args: argparse.Namespace) -> int:
     import numpy as np
 
     from ..grasp.wedge import wedge_grasp, wedge_study
+    from ..report import text_lines
 
     try:
         study = wedge_study(np.linspace(0.0, top, n), **params)
@@ -171,6 +178,7 @@ def _grid_option(text: str, declared: Sequence[str]):
 
 def sweep(args: argparse.Namespace) -> int:
     """``asymdesign sweep STUDY``: 0 on success (whatever the verdicts), 2 invalid input."""
+    from ..report import text_lines
     from ..sweep import DEFAULT_CHUNK_SIZE, load_sweep_study
     from ..sweep import sweep as run_sweep
 
@@ -207,6 +215,8 @@ def sweep(args: argparse.Namespace) -> int:
 
 def study(args: argparse.Namespace) -> int:
     """``asymdesign study FILE``: run the study; 0 on success, 2 invalid input."""
+    from pathlib import Path
+
     from ..studies import run_study
 
     outdir = args.outdir if args.outdir else Path.cwd() / f"{Path(args.file).stem}_results"

@@ -62,7 +62,8 @@ def build_parser() -> argparse.ArgumentParser:
         "--method",
         choices=METHOD_CHOICES,
         default="best",
-        help="criterion that decides the exit status (default: %(default)s)",
+        metavar="METHOD",
+        help="criterion that decides the exit status: %(choices)s (default: %(default)s)",
     )
     cert.add_argument(
         "--json", action="store_true", help="print one JSON object instead of a table"
@@ -135,8 +136,9 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--exact", action=argparse.BooleanOptionalAction, default=None,
                     help="also compute the exact spectral abscissa (default: the file's "
                     "[sweep] exact, else no)")
-    sw.add_argument("--method", choices=METHOD_CHOICES, default=None,
-                    help="criterion (default: the file's [sweep] method, else best)")
+    sw.add_argument("--method", choices=METHOD_CHOICES, default=None, metavar="METHOD",
+                    help="criterion: %(choices)s (default: the file's [sweep] method, else "
+                    "best)")
     sw.add_argument("--scheduler", metavar="ADDRESS", default=None,
                     help="run the chunks on a Dask scheduler, e.g. tcp://host:8786 "
                     "(needs asymdesign[distributed])")

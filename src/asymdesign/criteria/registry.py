@@ -29,6 +29,7 @@ from typing import Any
 
 import numpy as np
 
+from ..deferred import require
 from ..errors import ModelError
 from .rounding import RATIO_ROUNDING, fmax, gyroscopic_alpha, proved_figures, where
 
@@ -167,6 +168,7 @@ def get(name: str) -> Criterion:
 
 def labels() -> dict[str, str]:
     """``{name: label}`` of the registered criteria and proofs, plus ``"best"``."""
+    require(_PROVIDER)
     out = {c.name: c.label for c in _REGISTRY.values()}
     out.update({p.name: p.label for p in _PROOFS.values()})
     out[BEST] = BEST
@@ -239,10 +241,16 @@ class ProofMethod:
 
 
 _PROOFS: dict[str, ProofMethod] = {}
+#: The deferred registrations (:mod:`asymdesign.deferred`) of the built-in proofs
+#: (:mod:`asymdesign.proofs`): every reader of the proof registry requires them first, so the
+#: built-in proofs are there even when ``asymdesign.criteria`` was imported on its own.
+_PROVIDER = "proofs"
 
 
 def register_proof(proof: ProofMethod, *, replace: bool = False) -> ProofMethod:
-    """Add ``proof`` to the proof registry (tried by ``"best"`` in registration order)."""
+    """Add ``proof`` to the proof registry (tried by ``"best"`` in registration order; the
+    built-in proofs are registered first, whatever was imported first)."""
+    require(_PROVIDER)
     if (proof.name in _PROOFS and not replace) or proof.name in _REGISTRY:
         raise ValueError(f"a method named {proof.name!r} is already registered")
     _PROOFS[proof.name] = proof
@@ -251,6 +259,7 @@ def register_proof(proof: ProofMethod, *, replace: bool = False) -> ProofMethod:
 
 def unregister_proof(name: str) -> None:
     """Remove a proof method."""
+    require(_PROVIDER)
     if name not in _PROOFS:
         raise KeyError(name)
     del _PROOFS[name]
@@ -258,16 +267,19 @@ def unregister_proof(name: str) -> None:
 
 def proofs() -> tuple[ProofMethod, ...]:
     """The registered proof methods, in registration order."""
+    require(_PROVIDER)
     return tuple(_PROOFS.values())
 
 
 def proof_names() -> tuple[str, ...]:
     """Names of the registered proof methods."""
+    require(_PROVIDER)
     return tuple(_PROOFS)
 
 
 def get_proof(name: str) -> ProofMethod:
     """The proof method called ``name`` (``ModelError`` naming the choices otherwise)."""
+    require(_PROVIDER)
     try:
         return _PROOFS[name]
     except (KeyError, TypeError):
