@@ -103,6 +103,13 @@ def test_unknown_output():
 # ---------------------------------------------------------------------------------------------
 # python-control
 # ---------------------------------------------------------------------------------------------
+def test_control_output_without_python_control_names_the_extra(monkeypatch):
+    monkeypatch.setitem(sys.modules, "control", None)  # `import control` raises ImportError
+    with pytest.raises(ImportError, match=r"pip install 'asymdesign\[control\]'"):
+        two_dof(0.5).to_state_space(output="control")
+    assert two_dof(0.5).to_state_space(output="A").shape == (4, 4)  # needs no extra
+
+
 @pytest.mark.parametrize("name", sorted(SYSTEMS))
 @pytest.mark.parametrize("whiten", [False, True])
 def test_control_state_space_poles_and_io(name, whiten):

@@ -31,7 +31,7 @@ from pathlib import Path
 #: top. A module missing from the table is a violation too.
 LAYERS: tuple[tuple[str, ...], ...] = (
     ("errors", "scaling", "rigorous", "doubledouble", "scan", "display", "version",
-     "deprecation", "deferred"),
+     "deprecation", "deferred", "data"),
     ("system", "sparse", "spectrum", "files", "io"),
     ("criteria",),
     ("exact", "batch", "stacked", "rational", "proofs"),

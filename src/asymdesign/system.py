@@ -652,7 +652,8 @@ class System:
             For an unknown ``output``, or a sparse system with ``n > 5000``
             (``A`` would be a dense ``2n x 2n`` matrix of at least 800 MB).
         ImportError
-            For ``output="control"`` without python-control installed.
+            For ``output="control"`` without python-control installed (the optional extra
+            ``asymdesign[control]``).
 
         Notes
         -----
@@ -693,9 +694,9 @@ class System:
         try:
             import control
         except ImportError as exc:
-            raise ImportError("System.to_state_space(output='control') needs python-control "
-                              "(pip install control); output='A' returns the plain matrix"
-                              ) from exc
+            raise ImportError("System.to_state_space(output='control') needs python-control: "
+                              "pip install 'asymdesign[control]' (output='A' returns the plain "
+                              "matrix without it)") from exc
         if whiten:
             B_low = _solve_lower(L, eye)                          # L^{-1}
             C_pos = np.ascontiguousarray(B_low.T)                 # L^{-T}

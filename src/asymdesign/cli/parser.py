@@ -4,8 +4,10 @@ from __future__ import annotations
 
 import argparse
 import math
+import textwrap
 from typing import Any
 
+from ..data import EXAMPLES_DIR, STUDY_SCHEMA
 from ..version import __version__
 from .common import METHOD_CHOICES, PROG, WEDGE_N
 
@@ -165,11 +167,16 @@ def add_study_parser(subparsers: Any) -> argparse.ArgumentParser:
     p = subparsers.add_parser(
         "study",
         help="run a study file end to end: analyses, CSV tables, charts and a Markdown report",
-        description="Run every [[analysis]] of a study file (TOML or JSON: parameters with "
-        "ranges, a parametric system, analyses certify | sweep | derive | design | grasp | "
-        "loci; schema in docs/study.md) and write results.json, CSV tables, PNG and SVG "
-        "charts, derivation.tex and report.md into OUTDIR.",
-        epilog="exit status: 0 on success (whatever the verdicts), 2 for invalid input or usage",
+        description=textwrap.fill(
+            "Run every [[analysis]] of a study file (TOML or JSON: parameters with ranges, a "
+            "parametric system, analyses certify | sweep | derive | design | grasp | loci) and "
+            "write results.json, CSV tables, PNG and SVG charts, derivation.tex and report.md "
+            "into OUTDIR.", width=78),
+        # the paths on lines of their own, in the installed package (asymdesign.data)
+        epilog=f"schema of study files (Markdown):\n  {STUDY_SCHEMA}\n"
+        f"example study files:\n  {EXAMPLES_DIR / 'study_*.toml'}\n\n"
+        "exit status: 0 on success (whatever the verdicts), 2 for invalid input or usage",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("file", metavar="FILE", help="study file (.toml or .json)")
     p.add_argument("-o", "--outdir", metavar="OUTDIR", default=None,
