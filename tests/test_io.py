@@ -5,11 +5,13 @@ from __future__ import annotations
 import ast
 import json
 import math
+import zipfile
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
+import scipy.sparse as sp
 from hypothesis import assume, given
 from hypothesis import strategies as st
 
@@ -24,6 +26,7 @@ from helpers.system_files import (
     good_arrays,
     json_text,
     savez,
+    sparse_arrays,
     toml_text,
 )
 
@@ -155,6 +158,83 @@ def test_save_load_round_trip_is_exact(
     path = tmp_path_factory.mktemp("rt") / f"system{suffix}"
     save_system(system, path, description=description)
     _assert_same_system(load_system(path), system)
+
+
+def _assert_bit_identical(loaded: System, system: System) -> None:
+    """Same storage (dense or sparse) and the same float64 bits of every entered matrix."""
+    assert loaded.is_sparse == system.is_sparse
+    for key in ("M", "Kd", "Kp"):
+        a, b = loaded.entered(key), system.entered(key)
+        assert sp.issparse(a) == sp.issparse(b), key
+        if sp.issparse(a):
+            a, b = sp.csr_matrix(a), sp.csr_matrix(b)
+            a.sort_indices()
+            b.sort_indices()
+            assert a.shape == b.shape and a.dtype == b.dtype == np.float64, key
+            assert np.array_equal(a.indptr, b.indptr) and np.array_equal(a.indices, b.indices)
+            a, b = a.data, b.data
+        assert np.asarray(a).dtype == np.float64
+        assert np.asarray(a).tobytes() == np.asarray(b).tobytes(), key
+    assert loaded.name == system.name
+
+
+@pytest.mark.parametrize("sparse", [False, True])
+@given(system=systems(), description=st.one_of(st.none(), st.text(max_size=20)))
+def test_npz_keeps_dense_dense_and_sparse_sparse(
+    sparse: bool, system: System, description: str | None,
+    tmp_path_factory: pytest.TempPathFactory,
+) -> None:
+    assume("\x00" not in (system.name or "") + (description or ""))
+    if sparse:  # Kp with its small entries zeroed, so that its CSR structure is not full
+        Kp = np.asarray(system.Kp)
+        Kp = np.where(np.abs(Kp) < 0.3 * np.abs(Kp).max(), 0.0, Kp)
+        system = System(sp.csr_matrix(system.M), sp.csr_matrix(system.Kd), sp.csr_matrix(Kp),
+                        name=system.name)
+    path = tmp_path_factory.mktemp("npz") / "system.npz"
+    save_system(system, path, description=description)
+    _assert_bit_identical(load_system(path), system)
+    with zipfile.ZipFile(path) as zf:
+        members = {Path(n).stem for n in zf.namelist()}
+    if sparse:
+        assert members >= {f"{k}.{p}" for k in ("M", "Kd", "Kp")
+                           for p in ("data", "indices", "indptr", "shape")}
+        assert not members & {"M", "Kd", "Kp"}
+    else:
+        assert members >= {"M", "Kd", "Kp"}
+
+
+def test_sparse_npz_of_a_large_chain_is_small_and_exact(tmp_path: Path) -> None:
+    """n = 1000 friction chain: the stored entries, not n^2 (a dense NPZ was 24 MB)."""
+    from asymdesign.examples import friction_chain
+
+    system = friction_chain(500)
+    assert system.is_sparse and system.n == 1000
+    path = tmp_path / "chain.npz"
+    save_system(system, path)
+    nnz = sum(system.entered(k).nnz for k in ("M", "Kd", "Kp"))
+    # per stored entry: an 8-byte value and a column index; per row: a row pointer
+    bound = nnz * (8 + 8) + 3 * (system.n + 1) * 8 + 64 * 1024  # + headers
+    assert path.stat().st_size < bound < 8 * system.n**2
+    _assert_bit_identical(load_system(path), system)
+
+
+def test_sparse_npz_members_read_by_hand_and_as_matrix_files(tmp_path: Path) -> None:
+    """The documented members written by hand give the same system as the dense file; a TOML
+    file can name the matrices of a sparse NPZ (``Kp = { file = "s.npz" }``)."""
+    savez(**sparse_arrays(name=np.array("s")))(tmp_path / "s.npz")
+    loaded = load_system(tmp_path / "s.npz")
+    dense = System(GOOD["M"], GOOD["Kd"], GOOD["Kp"], name="s")
+    assert loaded.is_sparse
+    for key in ("M", "Kd", "Kp"):
+        assert np.asarray(loaded.entered(key).toarray()).tobytes() == (
+            np.asarray(dense.entered(key)).tobytes())
+    (tmp_path / "t.toml").write_text(
+        'M = { file = "s.npz" }\nKd = { file = "s.npz" }\nKp = { file = "s.npz" }\n',
+        encoding="utf-8")
+    via_toml = load_system(tmp_path / "t.toml")
+    assert via_toml.is_sparse
+    for key in ("M", "Kd", "Kp"):
+        assert (via_toml.entered(key) != loaded.entered(key)).nnz == 0
 
 
 def test_save_system_unknown_suffix(tmp_path: Path) -> None:

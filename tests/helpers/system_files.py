@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 
 __all__ = ["BAD_INPUTS", "DROP", "GOOD", "BadInput", "good_arrays", "json_text", "savez",
-           "toml_text"]
+           "sparse_arrays", "toml_text"]
 
 GOOD: dict[str, Any] = {
     "M": [[1.0, 0.0], [0.0, 2.0]],
@@ -49,6 +49,21 @@ def savez(**arrays: Any) -> Callable[[Path], None]:
 
 def good_arrays(**changes: Any) -> dict[str, Any]:
     arrays = {k: np.array(v) for k, v in GOOD.items()}
+    arrays.update(changes)
+    return {k: v for k, v in arrays.items() if v is not DROP}
+
+
+def sparse_arrays(**changes: Any) -> dict[str, Any]:
+    """The NPZ members of GOOD with every matrix stored sparse (``Kp.data``, ``Kp.indices``,
+    ``Kp.indptr``, ``Kp.shape``: the documented CSR members), some changed (``DROP`` removes)."""
+    arrays: dict[str, Any] = {}
+    for key, rows in GOOD.items():
+        dense = np.array(rows)
+        nz = dense != 0
+        arrays[f"{key}.data"] = dense[nz]
+        arrays[f"{key}.indices"] = np.nonzero(nz)[1].astype(np.int32)
+        arrays[f"{key}.indptr"] = np.concatenate([[0], np.cumsum(nz.sum(axis=1))]).astype(np.int32)
+        arrays[f"{key}.shape"] = np.array(dense.shape)
     arrays.update(changes)
     return {k: v for k, v in arrays.items() if v is not DROP}
 
@@ -209,4 +224,42 @@ BAD_INPUTS: tuple[BadInput, ...] = (
     BadInput("npz_corrupt_member", "a.npz", _corrupt_npz_member,
              ("array 'Kd' cannot be read", "CRC")),
     BadInput("npz_single_npy", "a.npz", _single_npy, ("not an NPZ archive",)),
+    # NPZ, sparse matrices (CSR members)
+    BadInput("npz_sparse_missing_member", "a.npz", savez(**sparse_arrays(**{"Kp.indptr": DROP})),
+             ("sparse Kp needs the arrays Kp.data, Kp.indices, Kp.indptr, Kp.shape",
+              "missing Kp.indptr")),
+    BadInput("npz_sparse_unknown_part", "a.npz",
+             savez(**sparse_arrays(**{"Kp.format": np.array("csr")})),
+             ("unknown array 'Kp.format'", "X.data, X.indices, X.indptr, X.shape")),
+    BadInput("npz_sparse_unknown_matrix", "a.npz",
+             savez(**sparse_arrays(**{"K.data": np.ones(2)})), ("unknown array 'K.data'",)),
+    BadInput("npz_sparse_and_dense", "a.npz",
+             savez(**sparse_arrays(Kp=np.array(GOOD["Kp"]))),
+             ("array Kp is given both dense (Kp) and sparse",)),
+    BadInput("npz_sparse_bad_shape", "a.npz", savez(**sparse_arrays(**{"Kd.shape": np.array([2])})),
+             ("array 'Kd.shape' must hold the two integers [rows, columns]", "shape (1,)")),
+    BadInput("npz_sparse_negative_shape", "a.npz",
+             savez(**sparse_arrays(**{"Kd.shape": np.array([-2, 2])})),
+             ("array 'Kd.shape' must hold the two integers",)),
+    BadInput("npz_sparse_float_indices", "a.npz",
+             savez(**sparse_arrays(**{"M.indices": np.array([0.0, 1.0])})),
+             ("array 'M.indices' must hold integers", "float64")),
+    BadInput("npz_sparse_2d_data", "a.npz",
+             savez(**sparse_arrays(**{"M.data": np.array([[1.0, 2.0]])})),
+             ("array 'M.data' must be 1-D", "(1, 2)")),
+    BadInput("npz_sparse_string_data", "a.npz",
+             savez(**sparse_arrays(**{"M.data": np.array(["a", "b"])})),
+             ("array 'M.data' must hold real numbers", "<U1")),
+    BadInput("npz_sparse_index_out_of_range", "a.npz",
+             savez(**sparse_arrays(**{"M.indices": np.array([0, 2], dtype=np.int32)})),
+             ("sparse M: M.data, M.indices, M.indptr are not a CSR matrix of shape (2, 2)",)),
+    BadInput("npz_sparse_short_indptr", "a.npz",
+             savez(**sparse_arrays(**{"Kp.indptr": np.array([0, 2], dtype=np.int32)})),
+             ("sparse Kp: Kp.data, Kp.indices, Kp.indptr are not a CSR matrix",)),
+    BadInput("npz_sparse_nan", "a.npz",
+             savez(**sparse_arrays(**{"Kp.data": np.array([3.0, np.nan, -0.75, 2.0])})),
+             ("sparse Kp entries must be finite", "row 1, column 2")),
+    BadInput("npz_sparse_too_large", "a.npz",
+             savez(**sparse_arrays(**{"Kp.shape": np.array([10**8, 10**8])})),
+             ("sparse Kp is too large to read", "100,000,000 x 100,000,000")),
 )

@@ -40,9 +40,13 @@ Readers, and which are libraries:
   becomes CSR). v7.3 files are HDF5 and are refused with that explanation (no HDF5 reader is a
   dependency): save with ``-v7`` or convert.
 * **NPZ** members: NumPy with ``allow_pickle=False``; the member's ``.npy`` header is read first
-  (shape and dtype checked before the data). An archive written by :func:`scipy.sparse.save_npz`
-  (members ``data``, ``indices``, ``indptr``, ``format``, ``shape``) is read as that sparse
-  matrix by :func:`scipy.sparse.load_npz` when no ``array`` is given.
+  (shape and dtype checked before the data). A matrix ``X`` is the dense member ``X``, or the
+  four CSR members ``X.data``, ``X.indices``, ``X.indptr`` and ``X.shape`` (:data:`CSR_PARTS`;
+  what :func:`~asymdesign.files.systems.save_system` writes for a sparse system), read as a
+  ``scipy.sparse`` CSR matrix with its structure checked. An archive written by
+  :func:`scipy.sparse.save_npz` (members ``data``, ``indices``, ``indptr``, ``format``,
+  ``shape``) is read as that sparse matrix by :func:`scipy.sparse.load_npz` when no ``array`` is
+  given.
 * **Abaqus** matrix output: hand-written here (no library reads it). Each data line is
   ``row_node, row_dof, col_node, col_dof, value`` -- the ``*MATRIX INPUT`` format, which
   ``*MATRIX GENERATE`` + ``*MATRIX OUTPUT, FORMAT=MATRIX INPUT`` (the default) writes, e.g.
@@ -93,15 +97,19 @@ import scipy.sparse as sp
 from ..errors import ModelError
 
 __all__ = [
+    "CSR_PARTS",
     "MATRIX_FORMATS",
     "MATRIX_TABLE_KEYS",
     "MAX_DIMENSION",
     "MAX_ENTRIES",
     "MatrixData",
     "MatrixRef",
+    "csr_arrays",
+    "csr_members",
     "load_matrices",
     "open_npz",
     "parse_matrix_ref",
+    "read_csr_members",
     "read_matrix_file",
 ]
 
@@ -113,6 +121,10 @@ MATRIX_TABLE_KEYS = ("file", "format", "variable", "array", "symmetric")
 MAX_DIMENSION = 10_000_000
 #: Largest number of stored entries of a matrix file.
 MAX_ENTRIES = 50_000_000
+#: The members of a matrix ``X`` stored sparse in an NPZ archive, ``X.data``, ``X.indices``,
+#: ``X.indptr`` and ``X.shape``: the arrays of a :class:`scipy.sparse.csr_matrix` (the values,
+#: their column indices, the row pointers) and ``[rows, columns]``.
+CSR_PARTS = ("data", "indices", "indptr", "shape")
 
 _HDF5_SIGNATURE = b"\x89HDF\r\n\x1a\n"
 _MM_BANNER = b"%%matrixmarket"
@@ -279,22 +291,23 @@ def _finite(matrix: Matrix) -> Matrix:
     return matrix
 
 
+def _check_real(dtype: np.dtype) -> None:
+    if dtype.kind == "c":
+        raise ModelError(f"must be real (got complex dtype {dtype})")
+    if dtype.kind == "b" or dtype.kind not in "iuf":
+        raise ModelError(f"must hold real numbers (got dtype {dtype})")
+
+
 def _real_dense(arr: Any) -> np.ndarray:
     arr = np.asarray(arr)
-    if arr.dtype.kind == "c":
-        raise ModelError(f"must be real (got complex dtype {arr.dtype})")
-    if arr.dtype.kind == "b" or arr.dtype.kind not in "iuf":
-        raise ModelError(f"must hold real numbers (got dtype {arr.dtype})")
+    _check_real(arr.dtype)
     if arr.ndim != 2:
         raise ModelError(f"must be a 2-D matrix (got {arr.ndim} dimension(s), shape {arr.shape})")
     return _finite(np.array(arr, dtype=np.float64))
 
 
 def _real_sparse(mat: Any) -> sp.csr_matrix:
-    if mat.dtype.kind == "c":
-        raise ModelError(f"must be real (got complex dtype {mat.dtype})")
-    if mat.dtype.kind == "b" or mat.dtype.kind not in "iuf":
-        raise ModelError(f"must hold real numbers (got dtype {mat.dtype})")
+    _check_real(mat.dtype)
     out = sp.csr_matrix(mat, dtype=np.float64)
     out.sum_duplicates()
     return _finite(out)
@@ -475,9 +488,118 @@ def _npy_header(archive: np.lib.npyio.NpzFile, member: str) -> tuple[tuple[int, 
     return shape, dtype
 
 
+def csr_members(name: str) -> tuple[str, ...]:
+    """The NPZ member names of the matrix ``name`` stored sparse: ``name.data``, ...
+
+    Parameters
+    ----------
+    name : str
+        The matrix, e.g. ``"Kp"``.
+
+    Returns
+    -------
+    tuple of str
+        ``(f"{name}.{part}" for part in CSR_PARTS)``.
+    """
+    return tuple(f"{name}.{part}" for part in CSR_PARTS)
+
+
+def csr_arrays(name: str, matrix: Any) -> dict[str, np.ndarray]:
+    """The NPZ members that store the sparse ``matrix`` as ``name`` (:data:`CSR_PARTS`).
+
+    Parameters
+    ----------
+    name : str
+        The matrix, e.g. ``"Kp"``.
+    matrix : scipy.sparse matrix or array
+        Converted to CSR; a CSR matrix's arrays are stored as they are (float64 values, so
+        :func:`read_csr_members` gives back the same entries bit for bit).
+
+    Returns
+    -------
+    dict
+        Member name -> array, for :func:`numpy.savez`.
+    """
+    csr = sp.csr_matrix(matrix, dtype=np.float64)
+    parts = (csr.data, csr.indices, csr.indptr, np.array(csr.shape, dtype=np.int64))
+    return dict(zip(csr_members(name), parts, strict=True))
+
+
+def read_csr_members(archive: np.lib.npyio.NpzFile, name: str) -> sp.csr_matrix:
+    """Read the matrix ``name`` from its CSR members (:func:`csr_members`) of an open archive.
+
+    The shape and the number of stored entries are checked against :data:`MAX_DIMENSION` and
+    :data:`MAX_ENTRIES` before the data are read, then the dtypes (real values, integer indices)
+    and the CSR structure (row pointers, column indices in range), then finiteness.
+
+    Parameters
+    ----------
+    archive : numpy.lib.npyio.NpzFile
+        From :func:`open_npz`.
+    name : str
+        The matrix, e.g. ``"Kp"``.
+
+    Returns
+    -------
+    scipy.sparse.csr_matrix
+        Float64, finite, duplicates summed.
+
+    Raises
+    ------
+    ModelError
+        Naming the member and the reason: a missing member, a bad shape, dtype or structure, a
+        non-finite entry.
+    """
+    members = csr_members(name)
+    missing = [m for m in members if m not in archive.files]
+    if missing:
+        raise ModelError(f"sparse {name} needs the arrays {', '.join(members)} (missing "
+                         f"{', '.join(missing)})")
+    data, indices, indptr, shape_member = members
+    try:
+        shape = archive[shape_member]
+    except _NPZ_ERRORS as exc:
+        raise ModelError(f"array {shape_member!r} cannot be read ({exc})") from None
+    if (shape.shape != (2,) or shape.dtype.kind not in "iu" or np.any(shape < 0)):
+        raise ModelError(f"array {shape_member!r} must hold the two integers [rows, columns] "
+                         f"(got dtype {shape.dtype}, shape {shape.shape})")
+    rows, cols = (int(v) for v in shape)
+    nnz_shape, _ = _npy_header(archive, data)
+    _check_size(rows, cols, int(np.prod(nnz_shape)), f"sparse {name} is too large to read")
+    arrays = {}
+    for member in (data, indices, indptr):
+        try:
+            arrays[member] = archive[member]
+        except _NPZ_ERRORS as exc:
+            raise ModelError(f"array {member!r} cannot be read ({exc})") from None
+        if arrays[member].ndim != 1:
+            raise ModelError(f"array {member!r} must be 1-D (got shape {arrays[member].shape})")
+    for member in (indices, indptr):
+        if arrays[member].dtype.kind not in "iu":
+            raise ModelError(f"array {member!r} must hold integers (got dtype "
+                             f"{arrays[member].dtype})")
+    try:
+        _check_real(arrays[data].dtype)
+    except ModelError as exc:
+        raise ModelError(f"array {data!r} {exc}") from None
+    try:
+        mat = sp.csr_matrix((arrays[data], arrays[indices], arrays[indptr]), shape=(rows, cols))
+        mat.check_format(full_check=True)
+    except (ValueError, TypeError, OverflowError) as exc:
+        raise ModelError(f"sparse {name}: {', '.join(members[:3])} are not a CSR matrix of "
+                         f"shape ({rows}, {cols}) ({exc})") from None
+    try:
+        return _real_sparse(mat)
+    except ModelError as exc:
+        raise ModelError(f"sparse {name} {exc}") from None
+
+
 def _read_npz(path: Path, member: str | None, key: str) -> MatrixData:
     with open_npz(path) as archive:
         files = set(archive.files)
+        name = key if member is None else member
+        if name not in files and set(csr_members(name)) <= files:
+            return MatrixData(read_csr_members(archive, name), "npz")
         if member is None and _SPARSE_NPZ <= files and key not in files:
             return _read_sparse_npz(path, archive)
         member = _pick("array", files, member, key)

@@ -21,9 +21,27 @@ Three file formats describe a system ``M p'' + Kd p' + Kp p = 0``, chosen by the
         Kp = { file = "brake_STIF2.mtx" }             # Abaqus *MATRIX OUTPUT (no banner)
 
 ``.npz``
-    A NumPy archive (``numpy.savez``) with arrays ``M``, ``Kd`` and ``Kp`` (optionally ``G``) and
-    optionally 0-d string arrays ``name`` and ``description``. It is read with
-    ``allow_pickle=False``.
+    A NumPy archive (``numpy.savez``) with the matrices ``M``, ``Kd`` and ``Kp`` (optionally
+    ``G``) and optionally 0-d string arrays ``name`` and ``description``. It is read with
+    ``allow_pickle=False``. A matrix ``X`` is either one dense 2-D array member ``X`` or, stored
+    sparse, the four members of its CSR arrays (:data:`~asymdesign.files.matrices.CSR_PARTS`):
+
+    ``X.data``
+        the stored values (float64), row by row;
+    ``X.indices``
+        their column indices (integers, 0-based);
+    ``X.indptr``
+        the row pointers: row ``i`` holds ``data[indptr[i]:indptr[i + 1]]`` (``rows + 1``
+        integers);
+    ``X.shape``
+        ``[rows, columns]`` (two integers),
+
+    as in ``scipy.sparse.csr_matrix((data, indices, indptr), shape=shape)``. Sparse matrices are
+    read back sparse, dense ones dense (a system with any sparse matrix is stored sparse by
+    :class:`~asymdesign.system.System`). :func:`save_system` writes a sparse system's matrices
+    sparse, so the file grows with the stored entries, not with ``n^2``. Giving ``X`` both ways,
+    an incomplete set of CSR members, a member ``X.other`` or a bad shape, dtype or structure is
+    a :class:`~asymdesign.errors.ModelError` naming the member.
 
 Nothing read from a file is ever evaluated. Every problem is reported as a
 :class:`~asymdesign.errors.ModelError` whose message starts with the file name and names the
@@ -59,7 +77,17 @@ import numpy as np
 
 from ..errors import ModelError
 from ..system import System
-from .matrices import MATRIX_TABLE_KEYS, MatrixRef, load_matrices, open_npz, parse_matrix_ref
+from .matrices import (
+    CSR_PARTS,
+    MATRIX_TABLE_KEYS,
+    MatrixRef,
+    csr_arrays,
+    csr_members,
+    load_matrices,
+    open_npz,
+    parse_matrix_ref,
+    read_csr_members,
+)
 
 __all__ = [
     "FORMATS",
@@ -366,17 +394,37 @@ def _build(mats: Mapping[str, Any], name: str | None) -> System:
     return System(mats["M"], mats["Kd"], mats["Kp"], name=name)
 
 
+def _sparse_members(files: set[str]) -> set[str]:
+    """The matrices of a system archive stored as CSR members (``Kp.data``, ...), checked: no
+    other dotted member, no matrix given both dense and sparse."""
+    sparse = set()
+    for member in sorted(f for f in files if "." in f):
+        key, _, part = member.rpartition(".")
+        if key not in _ALL_MATRICES or part not in CSR_PARTS:
+            raise ModelError(f"unknown array {member!r} (a sparse matrix X is stored as "
+                             f"{', '.join(csr_members('X'))}; allowed X: "
+                             f"{', '.join(_ALL_MATRICES)})")
+        sparse.add(key)
+    for key in sorted(sparse & files):
+        raise ModelError(f"array {key} is given both dense ({key}) and sparse "
+                         f"({', '.join(csr_members(key))}): give one")
+    return sparse
+
+
 def _load_npz(path: Path) -> System:
     archive = open_npz(path)
     with archive:
-        _check_keys(set(archive.files), kind="array")
+        files = set(archive.files)
+        sparse = _sparse_members(files)
+        dense = {f for f in files if "." not in f}
+        _check_keys(dense | sparse, kind="array")
         arrays: dict[str, np.ndarray] = {}
-        for key in archive.files:
+        for key in sorted(dense):
             try:
                 arrays[key] = archive[key]
             except _NPZ_ERRORS as exc:
                 raise ModelError(f"array {key!r} cannot be read ({exc})") from None
-    mats = {}
+        mats: dict[str, Any] = {key: read_csr_members(archive, key) for key in sorted(sparse)}
     for key in _ALL_MATRICES:
         if key not in arrays:
             continue
@@ -407,7 +455,9 @@ def save_system(
     Parameters
     ----------
     system : System
-        The system; sparse matrices are written dense.
+        The system. In ``.npz`` a sparse system's matrices are written sparse, as CSR members
+        (``Kp.data``, ``Kp.indices``, ``Kp.indptr``, ``Kp.shape``; see the module docstring),
+        and read back sparse; ``.toml`` and ``.json`` hold dense rows.
     path : str or os.PathLike
         Destination; its suffix selects the format. An existing file is overwritten.
     description : str, optional
@@ -422,8 +472,9 @@ def save_system(
 
     Notes
     -----
-    Floats are written with ``repr`` (shortest round-trip form), so every format reads back to
-    bit-identical matrices.
+    Floats are written with ``repr`` (shortest round-trip form) and NPZ stores float64 arrays,
+    so every format reads back to bit-identical matrices (the matrices as entered,
+    :meth:`System.entered`).
     """
     where = Path(os.fspath(path))
     suffix = where.suffix.lower()
@@ -434,9 +485,13 @@ def save_system(
         )
     if description is not None and not isinstance(description, str):
         raise TypeError("description must be a string")
-    data = system.to_dict()
     if suffix == ".npz":
-        arrays = {key: np.asarray(data[key], dtype=np.float64) for key in _MATRICES}
+        arrays: dict[str, np.ndarray] = {}
+        for key in _MATRICES:
+            if system.is_sparse:
+                arrays.update(csr_arrays(key, system.entered(key)))
+            else:
+                arrays[key] = np.asarray(system.entered(key), dtype=np.float64)
         for key, text in (("name", system.name), ("description", description)):
             if text is None:
                 continue
@@ -446,6 +501,7 @@ def save_system(
         with open(where, "wb") as fh:
             np.savez(fh, **arrays)
         return
+    data = system.to_dict()
     if suffix == ".toml":
         text = _toml_text(data, system.name, description)
     else:
