@@ -10,14 +10,18 @@ chart.
 
 Usage::
 
-    python examples/paper_two_dof.py [CHART.png|.svg|.pdf]   # default: a temporary directory
+    python examples/paper_two_dof.py [-o OUTDIR] [CHART.png|.svg|.pdf]
+
+The chart is written to ``CHART`` when given, else to ``OUTDIR/paper_two_dof_margin.png``;
+``OUTDIR`` defaults to ``paper_two_dof_results`` in the current directory and is created when
+missing. Nothing else is written.
 """
 
 from __future__ import annotations
 
-import os
+import argparse
 import sys
-import tempfile
+from pathlib import Path
 
 import numpy as np
 import sympy as sp
@@ -38,9 +42,28 @@ def interval_text(pset) -> str:
     return set_text(pset, digits=6)
 
 
+#: The default output directory (in the current directory) and the default chart name.
+DEFAULT_OUTDIR = "paper_two_dof_results"
+CHART_NAME = "paper_two_dof_margin.png"
+
+
+def chart_path(argv: list[str]) -> Path:
+    """The chart file the arguments name (its directory created): ``CHART``, else
+    ``OUTDIR/paper_two_dof_margin.png``."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("chart", nargs="?", metavar="CHART",
+                        help="the margin chart (.png, .svg or .pdf); default OUTDIR/" + CHART_NAME)
+    parser.add_argument("-o", "--outdir", default=DEFAULT_OUTDIR, metavar="OUTDIR",
+                        help="directory of the chart (default: %(default)s in the current "
+                        "directory)")
+    args = parser.parse_args(argv)
+    chart = Path(args.chart) if args.chart else Path(args.outdir) / CHART_NAME
+    chart.parent.mkdir(parents=True, exist_ok=True)
+    return chart
+
+
 def main(argv: list[str]) -> int:
-    chart = argv[0] if argv else os.path.join(tempfile.mkdtemp(prefix="asymdesign_"),
-                                              "paper_two_dof_margin.png")
+    chart = chart_path(argv)
     s = sp.Symbol("s", real=True)
     R = sp.Rational
     family = ParametricSystem([[1, 0], [0, 2]], [[R(2, 5), R(1, 10)], [R(1, 10), R(3, 10)]],

@@ -23,7 +23,7 @@ from asymdesign.study import (
     run_study_command,
 )
 from helpers.cli import subprocess_env
-from helpers.paths import EXAMPLES
+from helpers.paths import EXAMPLES, load_example
 
 STUDIES = ("study_two_dof.toml", "study_two_param.toml", "study_grasp.toml",
            "study_gyroscopic.toml")
@@ -380,14 +380,31 @@ SCRIPTS = {
 
 @pytest.mark.parametrize("script", sorted(SCRIPTS))
 def test_example_script_runs(tmp_path: Path, script: str) -> None:
-    argv = [str(tmp_path / "chart.png")] if script == "paper_two_dof.py" else []
+    argv = ["-o", "out"] if script == "paper_two_dof.py" else []
     proc = subprocess.run([sys.executable, str(EXAMPLES / script), *argv], capture_output=True,
                           text=True, env=env(), timeout=180, check=False, cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
     for fragment in SCRIPTS[script]:
         assert fragment in proc.stdout, (fragment, proc.stdout)
-    if script == "paper_two_dof.py":
-        assert (tmp_path / "chart.png").read_bytes()[:8] == PNG
+    if script == "paper_two_dof.py":  # the chart in the named directory, nothing else
+        assert (tmp_path / "out" / "paper_two_dof_margin.png").read_bytes()[:8] == PNG
+        assert sorted(p.relative_to(tmp_path).as_posix() for p in tmp_path.rglob("*")) == [
+            "out", "out/paper_two_dof_margin.png"]
+
+
+def test_paper_two_dof_writes_where_it_is_told(tmp_path: Path,
+                                              monkeypatch: pytest.MonkeyPatch) -> None:
+    """No temporary directory: CHART, else OUTDIR/paper_two_dof_margin.png, OUTDIR by default
+    paper_two_dof_results in the current directory (created)."""
+    script = load_example("paper_two_dof")
+    monkeypatch.chdir(tmp_path)
+    default = script.chart_path([])
+    assert default == Path("paper_two_dof_results") / "paper_two_dof_margin.png"
+    assert (tmp_path / "paper_two_dof_results").is_dir()
+    assert script.chart_path(["-o", "a/b"]) == Path("a/b/paper_two_dof_margin.png")
+    assert (tmp_path / "a" / "b").is_dir()
+    assert script.chart_path(["c/chart.svg"]) == Path("c/chart.svg")
+    assert (tmp_path / "c").is_dir()
 
 
 def test_study_subcommand_of_the_main_cli(tmp_path):
