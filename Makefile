@@ -4,13 +4,28 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: demo test test-rotor lint bench bench-all clean
+.PHONY: demo test test-rotor lint bench bench-all clean FORCE
+
+# The venv belongs to one interpreter: `make test PYTHON=python3.12` in a clone whose .venv was
+# made by another one rebuilds the venv. A venv's python reports its base interpreter's
+# sys.version (version, build, compiler), so the two are compared on every run; the stamp
+# records the interpreter it was installed with.
+PYTHON_VERSION := $(shell $(PYTHON) -c 'import sys; print(sys.version)' 2>/dev/null)
+VENV_VERSION   := $(shell $(BIN)/python -c 'import sys; print(sys.version)' 2>/dev/null)
+ifneq ($(PYTHON_VERSION),$(VENV_VERSION))
+$(STAMP): FORCE
+endif
 
 $(STAMP): pyproject.toml
+	@test -n "$(PYTHON_VERSION)" || { echo "make: $(PYTHON) does not run (set PYTHON=...)" >&2; exit 1; }
+	@if [ "$(VENV_VERSION)" != "$(PYTHON_VERSION)" ] && [ -d $(VENV) ]; then \
+	    echo "$(VENV) was made by Python $(or $(VENV_VERSION),?), PYTHON=$(PYTHON) is $(PYTHON_VERSION): rebuilding it"; \
+	    rm -rf $(VENV); \
+	fi
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet -e '.[test,dev]'
-	touch $(STAMP)
+	$(BIN)/python -c 'import sys; print(sys.executable, sys.version)' > $(STAMP)
 
 demo: $(STAMP)
 	$(BIN)/asymdesign demo
