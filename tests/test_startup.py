@@ -106,3 +106,19 @@ def test_method_choices_are_read_live() -> None:
     assert tuple(METHOD_CHOICES) == (BEST, *all_names())
     assert "lyapunov" in METHOD_CHOICES and "nope" not in METHOD_CHOICES
     assert METHOD_CHOICES == (BEST, *all_names()) and len(METHOD_CHOICES) == 1 + len(all_names())
+
+
+def test_public_sweep_wins_over_the_submodule_imported_first() -> None:
+    """``asymdesign.sweep`` is the function even when ``asymdesign.sweep`` (the module) was
+    imported before any public name (the import system binds a submodule to its parent)."""
+    got = fresh_python(
+        "import json, sys\n"
+        "from asymdesign.sweep import load_sweep_study\n"
+        "import asymdesign as ad\n"
+        "module = sys.modules['asymdesign.sweep']\n"
+        "print(json.dumps({'function': ad.sweep is module.sweep,\n"
+        "                  'loader': load_sweep_study is module.load_sweep_study}))\n")
+    assert got == {"function": True, "loader": True}
+    from asymdesign.sweep import sweep
+
+    assert asymdesign.sweep is sweep

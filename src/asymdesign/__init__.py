@@ -17,6 +17,7 @@ package once it is imported (``import asymdesign.criteria``), as for any package
 from __future__ import annotations
 
 import sys
+import types
 from typing import TYPE_CHECKING, Any
 
 from . import deferred
@@ -122,3 +123,23 @@ def __getattr__(name: str) -> Any:
 
 def __dir__() -> list[str]:
     return sorted(set(globals()) | set(__all__))
+
+
+class _Package(types.ModuleType):
+    """The package's module type: a public name wins over a submodule of the same name.
+
+    ``asymdesign.sweep`` is the function :func:`asymdesign.sweep.sweep`, although the import
+    system binds the submodule ``asymdesign.sweep`` to the package's attribute ``sweep`` when it
+    is first imported (which may now happen before the public names are bound, e.g. by
+    ``from asymdesign.sweep import load_sweep_study``). That binding is skipped, so the
+    attribute comes from :func:`__getattr__`; ``from asymdesign.sweep import ...`` reads
+    ``sys.modules`` and is unaffected.
+    """
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        if name in __all__ and isinstance(value, types.ModuleType):
+            return
+        super().__setattr__(name, value)
+
+
+sys.modules[__name__].__class__ = _Package
