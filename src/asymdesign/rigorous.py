@@ -6,7 +6,7 @@ just below an estimate of ``lambda_min``; if the factorization runs to completio
 factor ``R`` satisfies ``R^T R = A_tau + Delta`` with ``|Delta| <= gamma_{n+1} |R^T| |R|``
 (Higham, *Accuracy and Stability of Numerical Algorithms*, 2nd ed., Thm 10.3; ``gamma_k =
 k u / (1 - k u)``, ``u = 2^-53``), so ``A - tau I = R^T R - Delta - F`` (``F`` the rounding of
-the shifted diagonal, ``|F_ii| <= 2 u |A_tau,ii|``) and, ``R^T R`` being positive semidefinite,
+the shifted diagonal, ``|F_ii| <= 2 u |A_tau,ii|``) and, ``R^T R`` being positive semidefinite::
 
     lambda_min(A) >= tau - ||Delta||_2 - ||F||_2,
     ||Delta||_2 <= gamma_{n+1} || |R| ||_2^2 <= gamma_{n+1} ||R||_F^2.

@@ -717,7 +717,7 @@ def abscissa_with_error(system: System, algorithm: str = "pencil", *,
     ``|y^* Q'(lambda) x| e + |y^* M x| e^2 = rho``, ``rho = nu ||x|| ||y|| (eta + 4 n u)``, to
     first order ``e = kappa |lambda| (eta + 4 n u)`` with (Tisseur 2000, "Backward error and
     condition of polynomial eigenvalue problems", Linear Algebra Appl. 309, Theorems 1 and 5;
-    Frobenius norms)
+    Frobenius norms)::
 
         eta   = ||Q(lambda) x|| / (nu ||x||),      nu = |lambda|^2 ||M|| + |lambda| ||Kd|| + ||Kp||,
         kappa = nu ||y|| ||x|| / (|lambda| |y^* Q'(lambda) x|),      Q'(lambda) = 2 lambda M + Kd,

@@ -36,7 +36,7 @@ __all__ = ["SEMIDEFINITE_RTOL", "SYMMETRY_RTOL", "System", "as_dense", "congruen
 SYMMETRY_RTOL = 1e-10
 
 #: Relative tolerance, per degree of freedom, of the semidefiniteness of ``Kd``: a ``Kd`` whose
-#: Cholesky factorization fails is accepted as positive *semi*definite when its smallest
+#: Cholesky factorization fails is accepted as positive *semidefinite* when its smallest
 #: eigenvalue is at least ``-n * SEMIDEFINITE_RTOL * ||Kd||_2`` (:func:`semidefinite_tolerance`).
 #: A backward-stable symmetric eigensolver errs by a small multiple of ``n eps ||Kd||_2``, and
 #: ``Kd`` assembled from rank-deficient parts (dampers at a few bearings, ``B D B^T``) rounds to
@@ -301,7 +301,7 @@ class System:
         (checked by Cholesky). Stored exactly symmetrized.
     Kd : array_like or scipy.sparse matrix, shape (n, n)
         Damping matrix, any real square matrix whose symmetric part ``D = (Kd + Kd^T)/2`` is
-        positive *semi*definite: positive definite by Cholesky (:attr:`damping_definite`), or
+        positive *semidefinite*: positive definite by Cholesky (:attr:`damping_definite`), or
         else with smallest eigenvalue ``>= -n SEMIDEFINITE_RTOL ||D||_2`` (damping at a few
         bearings only, or none). Its skew part ``G = (Kd - Kd^T)/2`` is gyroscopic
         (:attr:`G`). A skew part within the symmetry tolerance ``symmetry_rtol`` (entrywise,

@@ -26,8 +26,9 @@ Subcommands
     Build a grasp described in TOML/JSON (:mod:`asymdesign.grasp.study`): equilibrium, ``M``,
     ``Kd``, ``Kp``, force closure, friction utilization, the certificates and the exact spectral
     abscissa. Exit status 0 on success (whatever the verdicts), 2 for invalid input.
-``asymdesign sweep STUDY [--grid NAME=MIN:MAX:NUM ...] [--csv OUT.csv] [--json] [--exact]
-[--method M] [--scheduler ADDRESS] [--chunk-size N] [--progress | --quiet]``
+``asymdesign sweep STUDY [OPTIONS]``
+    Options ``[--grid NAME=MIN:MAX:NUM ...] [--csv OUT.csv] [--json] [--exact] [--method M]``
+    ``[--scheduler ADDRESS] [--chunk-size N] [--progress | --quiet]``.
     Certify a parametric study (:func:`asymdesign.sweep.load_sweep_study`: a derivation study
     with an optional ``[sweep]`` grid table) on every point of a Cartesian grid, batched
     (:func:`asymdesign.sweep.sweep`), optionally with the exact spectral abscissa and on a Dask

@@ -376,7 +376,9 @@ class ContactLaw(ABC):
         return fn, ft
 
     def stiffness(self, dn: float, dt: float, *, check: bool = True) -> np.ndarray:
-        """The analytic contact stiffness (Jacobian of ``forces``) at a scalar state::
+        """The analytic contact stiffness (Jacobian of ``forces``) at a scalar state.
+
+        ::
 
             [[dfn/ddn, dfn/ddt],    [[fn'(dn),      0     ],
              [dft/ddn, dft/ddt]]  =  [kt'(dn) * dt, kt(dn)]]
