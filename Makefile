@@ -4,7 +4,9 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: demo test test-rotor lint bench bench-all clean
+DOCS_STAMP := $(VENV)/.installed-docs
+
+.PHONY: demo test test-rotor lint docs bench bench-all clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -25,6 +27,15 @@ test-rotor: $(STAMP)
 	$(BIN)/python -m pip install --quiet -e '.[rotor]'
 	$(BIN)/python -m pytest -q tests/test_rotor.py
 
+# the site (docs/): warnings are errors; the examples of the gallery run on the first build
+# and are cached in docs/_build/gallery-cache (rerun when an example file changes)
+$(DOCS_STAMP): $(STAMP)
+	$(BIN)/python -m pip install --quiet -e '.[docs]'
+	touch $(DOCS_STAMP)
+
+docs: $(DOCS_STAMP)
+	$(BIN)/sphinx-build -W --keep-going -j 2 -b html docs docs/_build/html
+
 lint: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks
 
@@ -37,4 +48,5 @@ bench-all: bench
 	$(BIN)/python benchmarks/bench_grasp.py
 
 clean:
-	rm -rf $(VENV) build src/*.egg-info .pytest_cache .hypothesis bench_results
+	rm -rf $(VENV) build src/*.egg-info .pytest_cache .hypothesis bench_results docs/_build \
+		docs/api/reference docs/api/generated
