@@ -170,9 +170,12 @@ class GalleryOutput(_GalleryDirective):
     def run(self):
         example, where = self.example()
         if not self.ran(example, where):
-            note = (f"Not run in this build: it needs the Python module ``{example.requires}``"
-                    if example.requires else "Not run in this build.")
-            return [nodes.paragraph(note, note)]
+            para = nodes.paragraph("", "Not run in this build")
+            if example.requires:
+                para += [nodes.Text(": it needs the Python module "),
+                         nodes.literal(example.requires, example.requires)]
+            para += nodes.Text(".")
+            return [para]
         text = (where / "stdout.txt").read_text().rstrip()
         return [nodes.literal_block(text, text, language="text")]
 
