@@ -204,8 +204,11 @@ class GalleryCharts(_GalleryDirective):
 class GalleryFiles(_GalleryDirective):
     def run(self):
         example, where = self.example()
-        if not self.ran(example, where) or not example.study:
+        if not example.study:
             return []
+        if not self.ran(example, where):
+            text = "No files: the example was not run in this build."
+            return [nodes.paragraph(text, text)]
         outdir = where / f"{Path(example.file).stem}_results"
         names = sorted(p.name for p in outdir.iterdir())
         items = nodes.bullet_list()
