@@ -5,11 +5,12 @@ from .convex import criterion_constraints, max_asymmetry, max_parameter, min_dam
 from .exact import exact_max_scale, exact_optimum, exact_optimum_nonlinear
 from .family import AffineFamily, LinearConstraints
 from .nonlinear import FORMULATIONS, Parametrization, design_nonlinear, max_parameter_nonlinear
-from .result import STATUSES, DesignResult, ExactOptimum
+from .result import EXACT_STATUSES, STATUSES, DesignResult, ExactOptimum
 from .robust import RobustCertificate, certify_polytope
 from .verify import back_off
 
 __all__ = [
+    "EXACT_STATUSES",
     "FORMULATIONS",
     "STATUSES",
     "AffineFamily",

@@ -17,8 +17,17 @@ the solver that proposed it, and is never worse than the exactly stable ``start`
   spectral abscissa.
 * :func:`exact_optimum_nonlinear`: a general parametrization ``p -> System``, derivative-free.
 
-The exact stable set is not convex in general: the multi-variable results are the best verified
-local optima of a multistart, not global certificates.
+Every local solve's end point is repaired into a verified point next to it (projection onto the
+linear constraints, then a pull-back toward verified anchors next to it,
+:meth:`~asymdesign.design.exact_problem.ExactProblem.repair`): the exact stable set is not convex
+in general, so the segment back to ``start`` may leave it.
+
+What the multi-variable results guarantee: the returned point is verified (feasible and
+``spectral_abscissa <= -eps``) and never worse than ``start``. Status ``"optimal"`` means in
+addition that it attains, to ``CONFIRM_RTOL``, the best objective any converged local solve
+reached: the best verified *local* optimum of a multistart, not a global certificate.
+``"feasible"``: a local solve converged to a better point that could not be verified, so only
+the verified point is claimed. ``"failed"``: no local solve converged.
 """
 
 from __future__ import annotations
@@ -26,6 +35,7 @@ from __future__ import annotations
 import functools
 import math
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -41,9 +51,12 @@ from .ipopt_options import IPOPT_SUCCESS, ipopt_options
 from .result import ExactOptimum
 
 __all__ = [
+    "CONFIRM_RTOL",
     "METHOD_BRACKET",
     "METHOD_DERIVATIVE_FREE",
     "METHOD_LIENARD_CHIPART",
+    "METHOD_LOWER_BOUND",
+    "NEAR_RTOL",
     "exact_max_scale",
     "exact_optimum",
     "exact_optimum_nonlinear",
@@ -55,6 +68,9 @@ METHOD_BRACKET = "bracket + brent"
 METHOD_LIENARD_CHIPART = "lienard-chipart + ipopt"
 #: ``ExactOptimum.method`` of the COBYLA / Nelder–Mead search on the spectral abscissa.
 METHOD_DERIVATIVE_FREE = "derivative-free"
+#: ``ExactOptimum.method`` of a minimization decided at the constraints' own lower bound (the
+#: cheapest point of a linear program, then a segment from it; ``min_damping``).
+METHOD_LOWER_BOUND = "linear bound + segment"
 
 _METHODS = ("auto", "bracket", "lienard-chipart", "derivative-free")
 #: Largest number of degrees of freedom for which ``method="auto"`` uses Liénard–Chipart.
@@ -63,6 +79,12 @@ LIENARD_CHIPART_MAX_N = 3
 RADIUS_FACTOR = 1e6
 #: Normalized Liénard–Chipart conditions are constrained to ``>= LC_MARGIN`` (value 1 at start).
 LC_MARGIN = 1e-10
+#: Relative tolerance (of ``|objective| + sum_i |c_i| scale_i``) within which the best verified
+#: point must attain the best converged local solve's objective for status ``"optimal"``.
+CONFIRM_RTOL = 1e-6
+#: A converged local solve's end point counts (for the status) when it lies this close to the
+#: feasible stable set (relative; see ``_Search``); farther, it is a wrong answer and ignored.
+NEAR_RTOL = 1e-6
 #: IPOPT options of the Liénard–Chipart search beyond the shared ones.
 _LC_IPOPT = {"ipopt.acceptable_tol": 1e-7}
 
@@ -202,8 +224,9 @@ def _result(prob: ExactProblem, x: np.ndarray | None, method: str, status: str, 
     if x is None:
         sa = prob.value(prob.start) - prob.eps
         return ExactOptimum(None, math.nan, method, status, sa, prob.eps, bracket, message)
-    return ExactOptimum(np.array(x, dtype=np.float64), float(prob.objective(x)), method, status,
-                        float(prob.value(x) - prob.eps), prob.eps, bracket, message)
+    return ExactOptimum(np.array(x, dtype=np.float64), prob.sense * float(prob.objective(x)),
+                        method, status, float(prob.value(x) - prob.eps), prob.eps, bracket,
+                        message)
 
 
 def _artificial_active(prob: ExactProblem, x: np.ndarray) -> np.ndarray:
@@ -214,10 +237,88 @@ def _artificial_active(prob: ExactProblem, x: np.ndarray) -> np.ndarray:
     return up | down
 
 
-def _finish(prob: ExactProblem, best: np.ndarray, improved: bool, converged: bool, method: str,
-            notes: list[str]) -> ExactOptimum:
-    """Unboundedness check and status of a multi-variable search."""
+@dataclass
+class _Search:
+    """What the local solves of a multistart found.
+
+    ``cands``: verified points (each end point repaired, :meth:`ExactProblem.repair`, and
+    polished); ``converged``: some local solve reported success. ``solver_best``: the best
+    objective at the (unverified) end point ``x_c`` of a converged local solve that counts:
+    confirmed (its repair is a verified point within ``CONFIRM_RTOL`` of ``f(x_c)``) or next to
+    the feasible stable set (after projection onto the linear constraints, within
+    ``NEAR_RTOL`` variable scales of ``x_c``, spectral abscissa ``<= -eps + NEAR_RTOL *
+    vscale``, ``vscale`` the largest ``|abscissa|`` at the starts); ``-inf`` if none.
+    ``wrong``: converged solves that ended elsewhere (a wrong answer of the solver, e.g. an
+    acceptable-level IPOPT stop), with the largest abscissa there. An end point within
+    ``1e-9`` scales of an earlier one is not repaired again.
+    """
+
+    vscale: float = 0.0
+    cands: list[np.ndarray] = field(default_factory=list)
+    converged: bool = False
+    solver_best: float = -math.inf
+    wrong: int = 0
+    wrong_abscissa: float = -math.inf
+    notes: list[str] = field(default_factory=list)
+    ends: list[tuple[np.ndarray, np.ndarray | None]] = field(default_factory=list)
+
+    @classmethod
+    def of(cls, prob: ExactProblem, starts: list[np.ndarray]) -> _Search:
+        """An empty record; ``vscale`` from the (verified) starts."""
+        v = [abs(prob.value(x) - prob.eps) for x in starts]
+        return cls(vscale=max([prob.eps, *[a for a in v if math.isfinite(a)]]))
+
+    def add(self, prob: ExactProblem, x_c: np.ndarray, origin: np.ndarray, ok: bool) -> None:
+        """Record a local solve from ``origin`` ending at ``x_c`` (``ok``: it converged)."""
+        x_c = np.asarray(x_c, dtype=np.float64)
+        if not np.all(np.isfinite(x_c)):
+            return
+        seen = [v for e, v in self.ends if np.all(np.abs(x_c - e) <= 1e-9 * prob.scale)]
+        if seen:
+            x_v = seen[0]
+        else:
+            x_v = prob.repair(x_c, anchors=(origin,))
+            self.ends.append((x_c, x_v))
+            if x_v is not None:
+                self.cands += [x_v, prob.polish(x_v)]
+        if not ok:
+            return
+        self.converged = True
+        f_c = prob.objective(x_c)
+        tol = CONFIRM_RTOL * (abs(f_c) + _objective_scale(prob))
+        if x_v is not None and prob.objective(x_v) >= f_c - tol:
+            self.solver_best = max(self.solver_best, f_c)
+            return
+        x_p = prob.project(x_c)
+        v = prob.value(x_c if x_p is None else x_p)
+        if (x_p is not None and np.all(np.abs(x_p - x_c) <= NEAR_RTOL * prob.scale)
+                and v <= NEAR_RTOL * self.vscale):
+            self.solver_best = max(self.solver_best, f_c)
+        else:
+            self.wrong += 1
+            self.wrong_abscissa = max(self.wrong_abscissa, v - prob.eps)
+
+
+def _objective_scale(prob: ExactProblem) -> float:
+    """Typical objective change: ``sum_i |c_i| scale_i`` (linear), else ``max(|f(start)|, 1)``."""
+    if prob.linear is not None:
+        return float(np.sum(np.abs(prob.linear) * prob.scale)) or 1.0
+    return max(abs(prob.objective(prob.start)), 1.0)
+
+
+def _finish(prob: ExactProblem, found: _Search, method: str) -> ExactOptimum:
+    """Best verified point, unboundedness check and status of a multi-variable search.
+
+    Status ``"optimal"`` only when the best verified point attains, to ``CONFIRM_RTOL``, the
+    best objective of the converged local solves that end next to the exactly stable feasible
+    set (``_Search``; a verified local optimum of the multistart, not a global one);
+    ``"feasible"`` when such a solve ended at a better point that could not be verified, or
+    none ended next to the set; ``"failed"`` when no local solve converged.
+    """
+    verified = [x for x in found.cands if prob.verified(x)]
+    best = max([prob.start, *verified], key=prob.objective)
     f_best, f_start = prob.objective(best), prob.objective(prob.start)
+    sense = prob.sense
     active = _artificial_active(prob, best)
     if np.any(active):
         dist = float(np.max(np.abs(best - prob.start)))
@@ -230,9 +331,10 @@ def _finish(prob: ExactProblem, best: np.ndarray, improved: bool, converged: boo
             if prob.verified(far) and prob.objective(far) > f_best:
                 return _result(prob, far, method, "unbounded", (
                     f"unbounded: the search reached the artificial bound |x_i - start_i| <= "
-                    f"{prob.radius:.3g} (objective {f_best:.6g} at distance {dist:.3g}); exact "
-                    f"stability (abscissa <= -eps) and the constraints were verified there and "
-                    f"at 10x the step in {what}, objective {prob.objective(far):.6g}"))
+                    f"{prob.radius:.3g} (objective {sense * f_best:.6g} at distance "
+                    f"{dist:.3g}); exact stability (abscissa <= -eps) and the constraints were "
+                    f"verified there and at 10x the step in {what}, objective "
+                    f"{sense * prob.objective(far):.6g}"))
         return _result(prob, best, method, "failed", (
             f"the artificial bound |x_i - start_i| <= {prob.radius:.3g} is active at the best "
             "verified point but 10x the step (in the bound variables, or along the ray from "
@@ -253,18 +355,38 @@ def _finish(prob: ExactProblem, best: np.ndarray, improved: bool, converged: boo
                         f"unbounded: exact stability (abscissa <= -eps) and the constraints "
                         f"hold at start + s*d, s = {prob.radius:.3g} and {10 * prob.radius:.3g}, "
                         f"d the scaled sign pattern of the objective; objective "
-                        f"{prob.objective(far):.6g}"))
-    msg = "; ".join(notes)
-    if not improved:
-        msg = ("no verified point better than start was found; start returned"
-               + (f" ({msg})" if msg else ""))
+                        f"{sense * prob.objective(far):.6g}"))
+    if found.wrong:
+        found.notes.append(
+            f"{found.wrong} converged local solve(s) ended far outside the exactly stable "
+            f"feasible set (spectral abscissa up to {found.wrong_abscissa:.3g}) and were "
+            f"discarded as wrong answers")
+    notes = "; ".join(found.notes)
+    if f_best > f_start:
+        head = (f"best verified point improves the objective from {sense * f_start:.12g} to "
+                f"{sense * f_best:.12g}")
     else:
-        msg = (f"best verified point improves the objective from {f_start:.12g} to "
-               f"{f_best:.12g}" + (f"; {msg}" if msg else ""))
-    status = "optimal" if converged else "failed"
-    if not converged:
-        msg = "no local solve converged; best verified point returned; " + msg
-    return _result(prob, best, method, status, msg)
+        head = "no verified point better than start was found; start returned"
+    if not found.converged:
+        return _result(prob, best, method, "failed",
+                       f"no local solve converged; {head}" + (f" ({notes})" if notes else ""))
+    if not math.isfinite(found.solver_best):
+        return _result(prob, best, method, "feasible", (
+            f"{head}; no converged local solve ended next to the exactly stable feasible set: "
+            f"the point returned is verified, its local optimality is not"
+            + (f"; {notes}" if notes else "")))
+    tol = CONFIRM_RTOL * (abs(found.solver_best) + _objective_scale(prob))
+    f_sol = sense * found.solver_best
+    if f_best >= found.solver_best - tol:
+        what = ("it attains" if f_best > f_start else "start attains")
+        return _result(prob, best, method, "optimal", (
+            f"{head}; {what} the best converged local solve's objective {f_sol:.12g} "
+            f"(rtol {CONFIRM_RTOL:g}): a verified local optimum of the multistart, not a "
+            f"global certificate" + (f"; {notes}" if notes else "")))
+    return _result(prob, best, method, "feasible", (
+        f"{head}; a converged local solve ends at objective {f_sol:.12g}, but no verified "
+        f"(exactly stable, feasible) point was found next to it: the point returned is "
+        f"verified, its local optimality is not" + (f"; {notes}" if notes else "")))
 
 
 # ---------------------------------------------------------------------------------------------
@@ -330,9 +452,9 @@ def _lc_constraints(family: AffineFamily, start: np.ndarray, eps: float):
     return ca.Function("lc", [x], [g_norm]), len(keep)
 
 
-def _lc_search(prob: ExactProblem, family: AffineFamily, starts: list[np.ndarray]
-               ) -> tuple[list[np.ndarray], bool, list[str]]:
-    """IPOPT from each start; returns the pulled-back verified candidates."""
+def _lc_search(prob: ExactProblem, family: AffineFamily, starts: list[np.ndarray]) -> _Search:
+    """IPOPT from each start; every end point repaired into a verified point next to it
+    (:meth:`ExactProblem.repair`)."""
     import casadi as ca
 
     lc, n_cond = _lc_constraints(family, prob.start, prob.eps)
@@ -358,7 +480,7 @@ def _lc_search(prob: ExactProblem, family: AffineFamily, starts: list[np.ndarray
     solver = ca.nlpsol("exact_lc", "ipopt", {"x": z, "f": f, "g": g}, ipopt_options(_LC_IPOPT))
     lbz = (prob.art_lower - prob.start) / s
     ubz = (prob.art_upper - prob.start) / s
-    cands, converged, notes = [], False, []
+    out = _Search.of(prob, starts)
     statuses = []
     for x0 in starts:
         z0 = np.clip((x0 - prob.start) / s, lbz, ubz)
@@ -369,24 +491,20 @@ def _lc_search(prob: ExactProblem, family: AffineFamily, starts: list[np.ndarray
             continue
         status = solver.stats().get("return_status", "?")
         statuses.append(status)
-        converged |= status in IPOPT_SUCCESS
-        x_c = prob.start + s * np.array(sol["x"]).ravel()
-        x_v = x_c if prob.verified(x_c) else prob.pull_back(x_c)
-        if x_v is not None:
-            cands.append(x_v)
-            cands.append(prob.polish(x_v))
-    notes.append(f"{n_cond} Liénard–Chipart condition(s) >= {LC_MARGIN:g} (normalized), IPOPT "
-                 f"from {len(starts)} start(s): {', '.join(sorted(set(statuses)))}")
-    return cands, converged, notes
+        out.add(prob, prob.start + s * np.array(sol["x"]).ravel(), x0, status in IPOPT_SUCCESS)
+    out.notes.append(f"{n_cond} Liénard–Chipart condition(s) >= {LC_MARGIN:g} (normalized), "
+                     f"IPOPT from {len(starts)} start(s): {', '.join(sorted(set(statuses)))}")
+    return out
 
 
 # ---------------------------------------------------------------------------------------------
 # derivative-free search on the spectral abscissa
 # ---------------------------------------------------------------------------------------------
 def _df_search(prob: ExactProblem, starts: list[np.ndarray], maxiter: int | None = None
-               ) -> tuple[list[np.ndarray], bool, list[str]]:
+               ) -> _Search:
     """COBYLA (``-(abscissa + eps) >= 0`` and linear constraints), Nelder–Mead with a penalty
-    when COBYLA fails; candidates pulled back to verified points."""
+    when COBYLA fails; every end point repaired into a verified point next to it
+    (:meth:`ExactProblem.repair`)."""
     s = prob.scale
     v0 = prob.value(prob.start)
     vscale = max(abs(v0 - prob.eps), abs(v0), prob.eps, 1e-12)
@@ -437,7 +555,7 @@ def _df_search(prob: ExactProblem, starts: list[np.ndarray], maxiter: int | None
             viol += float(np.sum(np.where(np.isfinite(g), np.maximum(g, 0.0), 1e6)))
         return fobj(z) + 1e3 * viol
 
-    cands, converged, statuses = [], False, []
+    out, statuses = _Search.of(prob, starts), []
     for x0 in starts:
         z0 = np.clip((x0 - prob.start) / s, lbz, ubz)
         res = None
@@ -455,17 +573,12 @@ def _df_search(prob: ExactProblem, starts: list[np.ndarray], maxiter: int | None
                                                    "maxiter": maxiter})
             ok = bool(res.success)
             statuses.append("nelder-mead: " + ("success" if ok else str(res.message)))
-        converged |= ok
         if res is None:
             continue
-        x_c = x_of(res.x)
-        x_v = x_c if prob.verified(x_c) else prob.pull_back(x_c)
-        if x_v is not None:
-            cands.append(x_v)
-            cands.append(prob.polish(x_v))
-    notes = [f"derivative-free from {len(starts)} start(s): "
-             + ", ".join(sorted(set(statuses)))]
-    return cands, converged, notes
+        out.add(prob, x_of(res.x), x0, ok)
+    out.notes.append(f"derivative-free from {len(starts)} start(s): "
+                     + ", ".join(sorted(set(statuses))))
+    return out
 
 
 # ---------------------------------------------------------------------------------------------
@@ -595,11 +708,16 @@ def exact_optimum(
     Returns
     -------
     ExactOptimum
-        ``"optimal"``: the best verified point (a local optimum of a multistart for several
-        variables). ``"unbounded"``: a verified feasible point far along a ray (the message says
-        which points were checked). ``"failed"``: ``start`` is infeasible or not exactly stable
-        (``x = None``), or no local solve converged (``x`` = the best verified point, at least
-        ``start``).
+        Every returned ``x`` is verified: within the constraints (to ``1e-12`` relative) and
+        ``spectral_abscissa(family.at(x)) <= -eps``. ``"optimal"``: one variable, the first
+        crossing of ``-eps`` from ``start`` (grid + Brent); several variables, the best verified
+        point attains the best converged local solve's objective (to ``CONFIRM_RTOL``): a
+        verified local optimum of the multistart, not a global one. ``"feasible"``: a local
+        solve converged to a better point that could not be verified; the best verified point
+        is returned, without a claim of optimality. ``"unbounded"``: a verified feasible point
+        far along a ray (the message says which points were checked). ``"failed"``: ``start``
+        is infeasible or not exactly stable (``x = None``), or no local solve converged (``x``
+        = the best verified point, at least ``start``).
     """
     method = renamed_keyword("exact_optimum", "method", "algorithm", method, algorithm)
     if method not in _METHODS:
@@ -648,21 +766,16 @@ def exact_optimum(
     notes: list[str] = []
     if chosen == "lienard-chipart":
         try:
-            cands, converged, more = _lc_search(prob, family, starts)
-            notes += more
+            found = _lc_search(prob, family, starts)
         except Exception as exc:  # any failure of the symbolic / IPOPT path
-            cands, converged = [], False
-            notes.append(f"Liénard–Chipart search failed ({type(exc).__name__}: {exc})")
-        if converged or method != "auto":
-            best = max([x0, *cands], key=prob.objective)
-            return _finish(prob, best, prob.objective(best) > prob.objective(x0), converged,
-                           METHOD_LIENARD_CHIPART, notes)
-        notes.append("falling back to the derivative-free search")
-    cands, converged, more = _df_search(prob, starts)
-    notes += more
-    best = max([x0, *cands], key=prob.objective)
-    return _finish(prob, best, prob.objective(best) > prob.objective(x0), converged,
-                   METHOD_DERIVATIVE_FREE, notes)
+            found = _Search(notes=[f"Liénard–Chipart search failed "
+                                   f"({type(exc).__name__}: {exc})"])
+        if found.converged or method != "auto":
+            return _finish(prob, found, METHOD_LIENARD_CHIPART)
+        notes = [*found.notes, "falling back to the derivative-free search"]
+    found = _df_search(prob, starts)
+    found.notes[:0] = notes
+    return _finish(prob, found, METHOD_DERIVATIVE_FREE)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -680,8 +793,10 @@ def exact_optimum_nonlinear(
     n_starts: int = 5,
     seed: int = 0,
     radius: float | None = None,
+    minimize: bool = False,
 ) -> ExactOptimum:
-    """Maximize ``objective_fn(p)`` within ``lb <= p <= ub`` subject to exact stability.
+    """Maximize (``minimize=True``: minimize) ``objective_fn(p)`` within ``lb <= p <= ub``
+    subject to exact stability.
 
     Derivative-free: COBYLA with the constraint ``-(spectral_abscissa + eps) >= 0`` (scaled) and
     the bounds, falling back to Nelder–Mead on a penalized objective when COBYLA does not report
@@ -706,6 +821,8 @@ def exact_optimum_nonlinear(
         by ``|g(start)|``), enforced on every returned point (``g <= 1e-12``).
     eps, n_starts, seed, radius
         As in :func:`exact_optimum`.
+    minimize : bool
+        Minimize ``objective_fn`` instead (``objective`` and the messages in its own sign).
 
     Returns
     -------
@@ -727,12 +844,14 @@ def exact_optimum_nonlinear(
     if radius is None:
         radius = RADIUS_FACTOR * max(1.0, float(np.max(np.abs(x0))), float(np.max(scale)))
 
-    def objective(x: np.ndarray) -> float:
-        return float(objective_fn(np.asarray(x, dtype=np.float64)))
+    sense = -1.0 if minimize else 1.0
+
+    def objective(x: np.ndarray) -> float:  # maximized
+        return sense * float(objective_fn(np.asarray(x, dtype=np.float64)))
 
     value = stability_margin(lambda p: make_system(np.asarray(p, dtype=float)), eps)
     prob = ExactProblem(dim, x0, eps, value, objective, lower, upper, np.zeros((0, dim)),
-                        np.zeros(0), scale, float(radius), None, constraints)
+                        np.zeros(0), scale, float(radius), None, constraints, sense)
     if not prob.feasible(x0):
         return _result(prob, None, METHOD_DERIVATIVE_FREE, "failed",
                        "start is outside the bounds or violates the constraints; no search done")
@@ -743,7 +862,4 @@ def exact_optimum_nonlinear(
             f"{v0 - eps:.6g}); no search done"))
     rng = np.random.default_rng(seed)
     starts = [x0, *_random_starts(prob, max(n_starts - 1, 0), rng)]
-    cands, converged, notes = _df_search(prob, starts)
-    best = max([x0, *cands], key=objective)
-    return _finish(prob, best, objective(best) > objective(x0), converged,
-                   METHOD_DERIVATIVE_FREE, notes)
+    return _finish(prob, _df_search(prob, starts), METHOD_DERIVATIVE_FREE)

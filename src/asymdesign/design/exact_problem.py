@@ -3,10 +3,15 @@
 :class:`ExactProblem` holds a design problem ``maximize f(x)`` subject to linear (and optional
 nonlinear) constraints and exact stability ``spectral_abscissa <= -eps``
 (:func:`stability_margin`), with the verification of a point and the line searches the exact
-searches of :mod:`asymdesign.design.exact` use: pulling a solver's candidate back to a verified
-point (:meth:`ExactProblem.pull_back`), pushing a verified point out to the stability boundary
-(:meth:`ExactProblem.push_out`, :meth:`ExactProblem.polish`), both refined by the Brent
-refinement of :mod:`asymdesign.scan`.
+searches of :mod:`asymdesign.design.exact` use: repairing a solver's candidate into a verified
+point next to it (:meth:`ExactProblem.repair`: projection onto the linear constraints, then
+:meth:`ExactProblem.pull_back` toward verified anchors), pushing a verified point out to the
+stability boundary (:meth:`ExactProblem.push_out`, :meth:`ExactProblem.polish`), all refined by
+the Brent refinement of :mod:`asymdesign.scan`.
+
+The exact stable set is not convex in general: the segment from ``start`` to a solver's
+candidate may leave it, and a pull-back toward ``start`` alone then finds nothing near the
+candidate; :meth:`ExactProblem.repair` therefore tries anchors next to the candidate first.
 """
 
 from __future__ import annotations
@@ -24,10 +29,13 @@ from ..exact import spectral_abscissa
 from ..scan import brent_refine
 from ..system import System
 
-__all__ = ["PULL_BACK_STEPS", "ExactProblem", "stability_margin"]
+__all__ = ["PULL_BACK_STEPS", "REPAIR_STEPS", "ExactProblem", "stability_margin"]
 
 #: Steps ``delta`` tried from a candidate back toward ``start``: ``theta = 1 - delta``.
 PULL_BACK_STEPS = (1e-12, 1e-10, 1e-8, 1e-6, 1e-4, 1e-3, 1e-2, 0.1, 0.5, 1.0)
+#: Steps (in scaled variables) against the objective's ascent direction that give
+#: :meth:`ExactProblem.repair` an anchor next to a solver's candidate.
+REPAIR_STEPS = (1e-8, 1e-6, 1e-4, 1e-2)
 
 
 def stability_margin(system_of: Callable[[Any], System], eps: float) -> Callable[[Any], float]:
@@ -45,7 +53,11 @@ def stability_margin(system_of: Callable[[Any], System], eps: float) -> Callable
 
 @dataclass
 class ExactProblem:
-    """A design problem ``maximize f(x)`` s.t. linear constraints and exact stability."""
+    """A design problem ``maximize f(x)`` s.t. linear constraints and exact stability.
+
+    ``objective`` is always maximized; a minimization passes ``-f`` and ``sense = -1``, the
+    sign in which results and messages report the objective.
+    """
 
     dim: int
     start: np.ndarray
@@ -60,6 +72,7 @@ class ExactProblem:
     radius: float                              # artificial bound on |x_i - start_i|
     linear: np.ndarray | None = None           # c for linear objectives
     nonlinear: Callable[[np.ndarray], np.ndarray] | None = None  # g(x) <= 0 feasible
+    sense: float = 1.0                         # reported objective = sense * objective(x)
 
     @property
     def art_lower(self) -> np.ndarray:
@@ -114,26 +127,56 @@ class ExactProblem:
                 theta = min(theta, float(np.min(lim)))
         return max(theta, 0.0)
 
-    def pull_back(self, x_c: np.ndarray, xtol: float = 1e-13) -> np.ndarray | None:
-        """The verified point nearest ``x_c`` on the segment from ``start`` toward ``x_c``.
+    def project(self, x: np.ndarray, iters: int = 200) -> np.ndarray | None:
+        """A point satisfying the linear constraints without tolerance next to ``x``: clipped to
+        the box, then alternating projections onto the most violated half-space
+        ``a_j^T x <= b_j`` (aimed a hair inside) and the box.
 
-        Linear constraints are enforced exactly (largest feasible ``theta``); stability by the
-        steps :data:`PULL_BACK_STEPS` from the candidate toward ``start`` and Brent's method
-        between the last unstable and the first stable step. ``None`` when only ``start`` is
-        verified (or the candidate is not finite).
+        Meant for a solver's candidate, which violates the constraints by its tolerance only.
+        Returns ``None`` when no such point is reached, the point fails :meth:`feasible` (the
+        nonlinear constraints) or ``x`` is not finite.
+        """
+        x = np.asarray(x, dtype=np.float64)
+        if not np.all(np.isfinite(x)):
+            return None
+        x = np.clip(x, self.lower, self.upper)
+        if self.A.shape[0]:
+            nrm2 = np.sum(self.A ** 2, axis=1)
+            for _ in range(iters):
+                r = np.where(nrm2 > 0, self.A @ x - self.b, -np.inf)
+                j = int(np.argmax(r))
+                if not r[j] > 0.0:
+                    break
+                x = np.clip(x - (r[j] + 1e-15 * (1.0 + abs(self.b[j]))) / nrm2[j] * self.A[j],
+                            self.lower, self.upper)
+            else:
+                return None
+        return x if self.feasible(x) else None
+
+    def pull_back(self, x_c: np.ndarray, xtol: float = 1e-13,
+                  origin: np.ndarray | None = None) -> np.ndarray | None:
+        """The verified point nearest ``x_c`` on the segment from ``origin`` toward ``x_c``.
+
+        ``origin`` (default ``start``) must be verified. Linear constraints are enforced exactly
+        (largest feasible ``theta``); stability by the steps :data:`PULL_BACK_STEPS` from the
+        candidate toward ``origin`` and Brent's method between the last unstable and the first
+        stable step. ``None`` when only ``origin`` is verified (or the candidate is not finite).
+        The segment may leave the (non-convex) stable set: then the result is ``None`` although
+        verified points next to ``x_c`` may exist (:meth:`repair` tries other origins).
         """
         x_c = np.asarray(x_c, dtype=np.float64)
+        o = self.start if origin is None else np.asarray(origin, dtype=np.float64)
         if not np.all(np.isfinite(x_c)):
             return None
-        d = x_c - self.start
+        d = x_c - o
         if not np.any(d):
             return None
-        th_max = self.theta_linear(self.start, d)
+        th_max = self.theta_linear(o, d)
         if th_max <= 0.0:
             return None
 
         def point(theta: float) -> np.ndarray:
-            return np.clip(self.start + theta * d, self.lower, self.upper)
+            return np.clip(o + theta * d, self.lower, self.upper)
 
         def g(theta: float) -> float:
             x = point(theta)
@@ -149,6 +192,45 @@ class ExactProblem:
                     theta, _ = brent_refine(g, theta, prev_bad, xtol)
                 return point(theta)
             prev_bad = theta
+        return None
+
+    def repair(self, x_c: np.ndarray, anchors: tuple[np.ndarray, ...] = ()
+               ) -> np.ndarray | None:
+        """The best verified point found next to a solver's candidate ``x_c``.
+
+        ``x_c`` is projected onto the linear constraints (:meth:`project`). When that point is
+        not verified (a solver ends on the stability boundary up to its tolerance, and IPOPT
+        may leave the box by its bound relaxation), it is pulled back (:meth:`pull_back`)
+        toward verified origins, nearest first, until one gives a verified point: a point a
+        little against the objective's ascent direction from it (the first verified of the
+        steps :data:`REPAIR_STEPS`), the given ``anchors`` (e.g. the local solve's own start)
+        and ``start``. Returns that point, ``None`` when none is found; every point returned
+        satisfies :meth:`verified`.
+        """
+        x_c = np.asarray(x_c, dtype=np.float64)
+        if not np.all(np.isfinite(x_c)):
+            return None
+        x_p = self.project(x_c)
+        if x_p is None:
+            x_p = x_c
+        elif self.verified(x_p):
+            return x_p
+        origins: list[np.ndarray] = []
+        u = self.ascent_direction(x_p, 1.0)
+        if np.any(u):
+            for step in REPAIR_STEPS:
+                near = self.project(x_p - step * u)
+                if near is not None and self.verified(near):
+                    origins.append(near)
+                    break
+        origins += [np.asarray(a, dtype=np.float64) for a in anchors]
+        origins.append(self.start)
+        for o in origins:
+            if not self.verified(o):
+                continue
+            x_v = self.pull_back(x_p, origin=o)
+            if x_v is not None and self.verified(x_v):
+                return x_v
         return None
 
     def push_out(self, x_v: np.ndarray, u: np.ndarray, xtol: float = 1e-13) -> np.ndarray:

@@ -10,10 +10,14 @@ import numpy as np
 
 from ..criteria import Certificate
 
-__all__ = ["STATUSES", "DesignResult", "ExactOptimum"]
+__all__ = ["EXACT_STATUSES", "STATUSES", "DesignResult", "ExactOptimum"]
 
 #: Result statuses. Only ``"optimal"`` carries an optimum.
 STATUSES = ("optimal", "infeasible", "unbounded", "failed")
+#: Statuses of an :class:`ExactOptimum`: :data:`STATUSES` and ``"feasible"`` (a verified point,
+#: local optimality not established) and ``"not_attained"`` (the exact infimum is the
+#: constraints' own bound, approached but not attained with the margin ``eps``).
+EXACT_STATUSES = (*STATUSES, "feasible", "not_attained")
 
 
 @dataclass(frozen=True)
@@ -23,11 +27,21 @@ class ExactOptimum:
     Attributes
     ----------
     x : ndarray or None
-        Best exactly-stable point found.
+        Best exactly-stable point found (verified: feasible, spectral abscissa ``<= -eps``).
     objective : float
+        Objective at ``x``.
     method : str
-        ``"bracket + brent"``, ``"lienard-chipart + ipopt"`` or ``"derivative-free"``.
+        ``"bracket + brent"``, ``"lienard-chipart + ipopt"``, ``"derivative-free"`` or
+        ``"linear bound + segment"``.
     status : str
+        One of :data:`EXACT_STATUSES`. ``"optimal"``: the optimum (one parameter), or the best
+        verified local optimum of a multistart (several; not a global certificate).
+        ``"feasible"``: a verified point, no claim of optimality (a local solve reached a
+        better point that could not be verified). ``"not_attained"``: a minimization whose
+        exact infimum is the constraints' own lower bound, not attained with the margin
+        ``eps`` at the constraints' minimizer; ``x`` is a verified point within a relative
+        ``1e-6`` of it (the message gives the bound). ``"unbounded"``, ``"infeasible"``,
+        ``"failed"``: as the messages say.
     spectral_abscissa : float
         At ``x`` (``<= -eps``), or at the start point when ``x`` is None.
     eps : float
@@ -115,12 +129,20 @@ class DesignResult:
 
     @property
     def exact_ratio(self) -> float | None:
-        """Criterion objective over exact objective (both measured from 0), when both exist."""
+        """Criterion objective over exact objective (both measured from 0).
+
+        Only when the design is optimal, the exact status is ``"optimal"`` and both objectives
+        are positive and finite; ``None`` otherwise (a ratio to a lower bound, an unbounded or
+        not attained exact optimum, or an objective of either sign, would mean nothing).
+        """
         if self.exact is None or not self.ok or self.exact.x is None:
             return None
-        if self.exact.objective == 0 or not math.isfinite(self.exact.objective):
+        if self.exact.status != "optimal":
             return None
-        return self.objective / self.exact.objective
+        a, b = float(self.objective), float(self.exact.objective)
+        if not (math.isfinite(a) and math.isfinite(b) and a > 0.0 and b > 0.0):
+            return None
+        return a / b
 
     def _repr_html_(self) -> str:
         """HTML table for notebooks (:func:`asymdesign.report.html.design_result_html`,
