@@ -10,7 +10,7 @@ and is solved by a quasi-convex search over the stiffness level.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -36,14 +36,16 @@ from .conic import (
     sym,
     verified_point,
 )
-from .exact import exact_optimum_nonlinear
+from .exact import METHOD_LOWER_BOUND, exact_optimum_nonlinear
+from .exact_problem import ExactProblem, stability_margin
 from .family import LinearConstraints, formation_error
 from .finish import attach_exact
 from .forms import design_form, design_method
 from .result import DesignResult, ExactOptimum
 
-__all__ = ["LEVEL_CAP", "LEVEL_GRID", "LMI_MARGIN", "PD_FLOOR", "REF_MARGIN", "REF_MARGINS",
-           "DampingProblem", "damping_problem", "min_damping"]
+__all__ = ["LEVEL_CAP", "LEVEL_GRID", "LMI_MARGIN", "NOT_ATTAINED_RTOL", "PD_FLOOR",
+           "REF_MARGIN", "REF_MARGINS", "SEGMENT_STEPS", "DampingProblem", "damping_problem",
+           "min_damping"]
 
 #: Relative strictness margin of the LMI designs: the optimum satisfies ``ratio <= 1/(1+m)``.
 LMI_MARGIN = 1e-7
@@ -59,6 +61,12 @@ PD_FLOOR = 1e-9
 LEVEL_CAP = 1e3
 #: Geometric grid of the level search (points), before the bounded scalar refinement.
 LEVEL_GRID = 12
+#: An exact cost within this fraction of the way from the constraints' own lower bound to the
+#: certified cost counts as that bound: status ``"not_attained"`` (:func:`_exact_damping`).
+NOT_ATTAINED_RTOL = 1e-6
+#: Fractions of the segment from the constraints' cheapest point to the certified design at
+#: which exact stability is tried before any search (:func:`_exact_damping`).
+SEGMENT_STEPS = (1e-9, 1e-8, 1e-7, 1e-6)
 
 
 @dataclass(frozen=True)
@@ -326,10 +334,17 @@ def min_damping(M: Any, Kp: Any, Kd0: Any, D: Sequence[Any], cost: Sequence[floa
     level_grid : int
         Points of the level grid.
     exact : bool
-        Also minimize the cost under exact stability (spectral abscissa ``<= -eps``), by the
-        derivative-free search of :func:`asymdesign.design.exact.exact_optimum_nonlinear` from
-        the certified point; ``exact.objective`` is then that cost, and ``exact_ratio`` the
-        criterion cost over the exact cost (``>= 1``: the criterion asks for more damping).
+        Also minimize the cost under exact stability (spectral abscissa ``<= -eps``):
+        ``exact.objective`` is then that cost, and ``exact_ratio`` the criterion cost over the
+        exact cost (``>= 1``: the criterion asks for more damping). The constraints' own
+        cheapest point is tried first (status ``"optimal"`` when it is exactly stable), then
+        points just off it toward the certified design: when exact stability holds within a
+        fraction :data:`NOT_ATTAINED_RTOL` of the way, the exact infimum is the constraints'
+        bound (typically 0: the undamped system is marginally stable and any damping is
+        enough), not attained with the margin ``eps``; status ``"not_attained"`` and no
+        ``exact_ratio`` (a ratio to a cost of the order of ``eps`` means nothing). Otherwise
+        the derivative-free search of :func:`asymdesign.design.exact.exact_optimum_nonlinear`
+        runs from the certified point (:func:`_exact_damping`).
     names : sequence of str, optional
         Names of the stacked variables (default ``y0.., x0..``).
 
@@ -375,23 +390,133 @@ def min_damping(M: Any, Kp: Any, Kd0: Any, D: Sequence[Any], cost: Sequence[floa
 
 
 def _exact_damping(dp: DampingProblem, start: np.ndarray, eps: float) -> ExactOptimum:
-    """The cheapest exactly stable damping, searched from the certified design ``start``."""
-    dim = start.shape[0]
+    """The cheapest exactly stable damping, searched from the certified design ``start``.
+
+    The cost is bounded below by the constraints alone: ``f_lin = min cost^T y`` over them and
+    ``Kd(y) >= 0`` (a small SDP, :func:`_cheapest_point`, to its accuracy), with minimizer
+    ``z_lin``. When ``z_lin`` is exactly stable it is the exact optimum (status ``"optimal"``,
+    a global one). When a point a fraction ``t <= NOT_ATTAINED_RTOL`` of the way from ``z_lin``
+    to ``start`` is (the fractions :data:`SEGMENT_STEPS`), the exact infimum lies in
+    ``[f_lin, f_lin + t (cost(start) - f_lin)]``: it is the constraints' bound, not attained
+    with the margin ``eps`` at ``z_lin`` (status ``"not_attained"``; typically ``f_lin = 0``,
+    the undamped system marginally stable, its spectral abscissa at least 0 since the
+    eigenvalues sum to ``-trace(M^{-1} D) = 0``, docs/theory.md, "Exact references", and any
+    damping enough: the eps-margin optimum, of the order of ``eps``, would give a meaningless
+    criterion/exact ratio).
+    Otherwise the derivative-free search of
+    :func:`asymdesign.design.exact.exact_optimum_nonlinear` runs from ``start``; a result that
+    ends within that tolerance of ``f_lin`` is relabelled ``"not_attained"`` too.
+    """
+    dim, m = start.shape[0], dp.m
     cons = dp.constraints
-    lb = np.full(dim, -np.inf) if cons is None or cons.lower is None else cons.lower
-    ub = np.full(dim, np.inf) if cons is None or cons.upper is None else cons.upper
+    lb, ub = _bound_arrays(cons, dim)
+    A = np.zeros((0, dim)) if cons is None or cons.A is None else np.atleast_2d(cons.A)
+    b = np.zeros(0) if cons is None or cons.A is None else np.atleast_1d(cons.b)
     g = None
-    if cons is not None and cons.A is not None:
+    if A.shape[0]:
         def g(z):
-            return cons.A @ z - cons.b
-    m = dp.m
+            return A @ z - b
 
-    def neg_cost(z: np.ndarray) -> float:
-        return -float(dp.cost @ z[:m])
+    def cost(z: np.ndarray) -> float:
+        return float(dp.cost @ np.asarray(z)[:m])
 
-    ex = exact_optimum_nonlinear(dp.system, neg_cost, lb, ub, start=start, constraints=g,
-                                 eps=eps)
-    return replace(ex, objective=-ex.objective)
+    prob = ExactProblem(dim, start, eps, stability_margin(dp.system, eps),
+                        lambda z: -cost(z), lb, ub, A, b, np.ones(dim), math.inf, sense=-1.0)
+    f_c = cost(start)
+    z_lin = _cheapest_point(dp)
+    if z_lin is not None:
+        z_lin = _snapped(prob, z_lin)
+    if z_lin is not None and cost(z_lin) <= f_c:
+        at_bound = _at_the_bound(prob, z_lin, cost)
+        if at_bound is not None:
+            return at_bound
+    ex = exact_optimum_nonlinear(dp.system, cost, lb, ub, start=start, constraints=g, eps=eps,
+                                 minimize=True)
+    if z_lin is None or ex.x is None or ex.status not in ("optimal", "feasible", "failed"):
+        return ex
+    f_lin = cost(z_lin)
+    if f_lin < ex.objective <= f_lin + NOT_ATTAINED_RTOL * (f_c - f_lin):
+        return replace(ex, status="not_attained", message=(
+            f"{_bound_note(f_lin, prob.value(z_lin) - eps, eps)}; the search ended within "
+            f"{NOT_ATTAINED_RTOL:g} of the way from it to the certified cost {f_c:.6g} (cost "
+            f"{ex.objective:.6g}, the point returned); {ex.message}"))
+    return ex
+
+
+def _bound_arrays(cons: LinearConstraints | None, dim: int) -> tuple[np.ndarray, np.ndarray]:
+    """Lower and upper bounds as float arrays (``-inf``/``inf`` where absent)."""
+    lo = np.full(dim, -np.inf)
+    hi = np.full(dim, np.inf)
+    if cons is not None and cons.lower is not None:
+        lo = np.asarray(cons.lower, dtype=np.float64).copy()
+    if cons is not None and cons.upper is not None:
+        hi = np.asarray(cons.upper, dtype=np.float64).copy()
+    lo[np.isnan(lo)] = -np.inf
+    hi[np.isnan(hi)] = np.inf
+    return lo, hi
+
+
+def _cheapest_point(dp: DampingProblem) -> np.ndarray | None:
+    """``z = argmin cost^T y`` over the linear constraints and ``Kd(y) >= 0`` alone (what a
+    :class:`~asymdesign.system.System` accepts; no stability), a small SDP; ``None`` when
+    unbounded or not solved."""
+    y = cp.Variable(dp.m)
+    x = cp.Variable(dp.k) if dp.k else None
+    kd = affine_matrix(dp.kd, y)
+    z = y if x is None else cp.hstack([y, x])
+    prob = cp.Problem(cp.Minimize(dp.cost @ y),
+                      [0.5 * (kd + kd.T) >> 0, *linear_constraints(dp.constraints, z)])
+    if solve_conic(prob).status != "optimal" or y.value is None:
+        return None
+    parts = [y.value] + ([] if x is None else [x.value])
+    return np.concatenate([np.atleast_1d(p) for p in parts]).astype(np.float64)
+
+
+def _snapped(prob: ExactProblem, z: np.ndarray) -> np.ndarray | None:
+    """The SDP's point ``z`` with entries within ``1e-8`` (relative) of a bound moved onto it,
+    when that point is still feasible and a valid system (``Kd(y) >= 0``); else ``z`` projected
+    onto the linear constraints (:meth:`ExactProblem.project`)."""
+    z = prob.project(z)
+    if z is None:
+        return None
+    tol = 1e-8 * np.maximum(1.0, np.abs(z))
+    snap = np.where(np.abs(z - prob.lower) <= tol, prob.lower,
+                    np.where(np.abs(z - prob.upper) <= tol, prob.upper, z))
+    if prob.feasible(snap) and math.isfinite(prob.value(snap)):
+        return snap
+    return z
+
+
+def _bound_note(f_lin: float, sa_lin: float, eps: float) -> str:
+    sa = f"spectral abscissa {sa_lin:.3g}" if math.isfinite(sa_lin) else "not a valid system"
+    return (f"exact infimum {f_lin:.6g}: the cheapest point of the constraints and Kd(y) >= 0 "
+            f"alone, not attained with the margin eps = {eps:g} there ({sa}); no criterion / "
+            f"exact ratio is given")
+
+
+def _at_the_bound(prob: ExactProblem, z_lin: np.ndarray, cost: Callable[[np.ndarray], float]
+                  ) -> ExactOptimum | None:
+    """The exact optimum when it is (or approaches) the constraints' cheapest point ``z_lin``;
+    ``None`` when stability binds there (then the search decides)."""
+    sa_lin = prob.value(z_lin) - prob.eps
+    f_lin = cost(z_lin)
+    for t in (0.0, *SEGMENT_STEPS):
+        z = z_lin + t * (prob.start - z_lin)
+        if not prob.verified(z):
+            continue
+        if cost(z) <= f_lin:
+            sa = prob.value(z) - prob.eps
+            return ExactOptimum(z, cost(z), METHOD_LOWER_BOUND, "optimal", sa, prob.eps, None,
+                                f"exactly stable (spectral abscissa {sa:.3g} <= -eps) at the "
+                                f"cost {f_lin:.6g} of the cheapest point of the constraints and "
+                                f"Kd(y) >= 0 alone: the global exact optimum (to the SDP's "
+                                f"accuracy), stability does not bind")
+        sa = prob.value(z) - prob.eps
+        return ExactOptimum(z, cost(z), METHOD_LOWER_BOUND, "not_attained", sa, prob.eps, None, (
+            f"{_bound_note(f_lin, sa_lin, prob.eps)}; exact stability holds at the fraction "
+            f"t = {t:g} of the way to the certified design, cost {cost(z):.6g} (the point "
+            f"returned): the exact infimum lies in [{f_lin:.6g}, {cost(z):.6g}]"))
+    return None
 
 
 def _run_levels(dp: DampingProblem, solver: _LevelSolver, grid: int) -> str:
