@@ -17,10 +17,11 @@ from sybil import Document
 
 from helpers.docblocks import EXCLUDES, PATTERNS, ROOT, RUN_LANGUAGES, SHOWN_LANGUAGES, parsers
 
-PAGES = sorted(
-    {p for pattern in PATTERNS for p in ROOT.glob(pattern)}
-    - {p for pattern in EXCLUDES for p in ROOT.glob(pattern)}
-)
+PAGES = sorted({
+    p for pattern in PATTERNS for p in ROOT.glob(pattern)
+    if not any(p.relative_to(ROOT).match(ex) for ex in EXCLUDES)
+    and "_build" not in p.relative_to(ROOT).parts
+})
 SKIP = re.compile(r"<!--\s*skip:\s*(start|next|end)\b(.*?)-->")
 
 
