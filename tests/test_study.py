@@ -399,14 +399,17 @@ def test_subprocess_main(tmp_path: Path) -> None:
 SCRIPTS = {
     "paper_two_dof.py": ("exact", "Theorem 1", "damping-weighted", "margin chart written"),
     "grasp_wedge.py": ("Theorem 1", "damping-weighted", "exact", "friction limit"),
-    "friction_chain.py": ("n = 20000 DOF", "sparse path: yes", "certified",
+    "friction_chain.py": ("n = 4000 DOF", "sparse path: yes", "certified",
                           "estimated spectral abscissa"),
 }
 
 
 @pytest.mark.parametrize("script", sorted(SCRIPTS))
 def test_example_script_runs(tmp_path: Path, script: str) -> None:
-    argv = ["-o", "out"] if script == "paper_two_dof.py" else []
+    # the chain at 2000 nodes: the sparse path starts at n = 500, and the default 10 000 nodes
+    # took 28 s of the suite (measured on the project's idle 2-core machine)
+    argv = {"paper_two_dof.py": ["-o", "out"], "friction_chain.py": ["--nodes", "2000"]}.get(
+        script, [])
     proc = subprocess.run([sys.executable, str(EXAMPLES / script), *argv], capture_output=True,
                           text=True, env=env(), timeout=180, check=False, cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
